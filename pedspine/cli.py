@@ -1,0 +1,42 @@
+"""The ``pedspine`` command line."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .exceptions import PedspineError
+
+
+def _import_osim(args: argparse.Namespace) -> int:
+    from .osim import import_osim
+
+    result = import_osim(args.model, args.out, name=args.name)
+    print(result.text, end="")
+    print(f"wrote {result.urdf_path}, {result.sidecar_path} and the report beside them")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="pedspine", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("import-osim", help="import an OpenSim 4.x model as URDF + sidecar")
+    p.add_argument("model", help="the .osim file")
+    p.add_argument("--out", required=True, help="output folder (created if missing)")
+    p.add_argument("--name", default=None, help="base name of the output files (default: the "
+                   "model file's stem)")
+    p.set_defaults(func=_import_osim)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except PedspineError as exc:
+        print(f"pedspine: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,48 @@
+"""Where pedspine's data files live: ``urdf/`` and ``tables/``.
+
+In a source checkout they are the repository's top-level folders; in an installed wheel they
+ship as ``pedspine/_data/urdf`` and ``pedspine/_data/tables``. Everything that reads them
+goes through this module.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .exceptions import UnknownNameError
+
+_PACKAGE = Path(__file__).resolve().parent
+
+
+def _root(kind: str) -> Path:
+    installed = _PACKAGE / "_data" / kind
+    if installed.is_dir():
+        return installed
+    return _PACKAGE.parent / kind
+
+
+def urdf_dir() -> Path:
+    """Folder of the shipped models (URDF + sidecar)."""
+    return _root("urdf")
+
+
+def tables_dir() -> Path:
+    """Folder of the shipped tables (CSV with sources beside them)."""
+    return _root("tables")
+
+
+def shipped_models() -> dict[str, tuple[Path, Path]]:
+    """Shipped models by name: (URDF path, sidecar path)."""
+    out = {}
+    for sidecar in sorted(urdf_dir().rglob("*.sidecar.json")):
+        name = sidecar.name[: -len(".sidecar.json")]
+        out[name] = (sidecar.with_name(f"{name}.urdf"), sidecar)
+    return out
+
+
+def model_files(name: str) -> tuple[Path, Path]:
+    """(URDF, sidecar) of a shipped model, e.g. ``model_files("gait2354_simbody")``."""
+    models = shipped_models()
+    if name not in models:
+        raise UnknownNameError("shipped model", name, models)
+    return models[name]

@@ -1,0 +1,94 @@
+"""Exceptions raised by pedspine.
+
+Every error pedspine raises on purpose derives from :class:`PedspineError` and carries
+the offending values as attributes, so callers can react to them programmatically.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Iterable
+
+
+class PedspineError(Exception):
+    """Base class of all pedspine errors."""
+
+
+class OsimImportError(PedspineError):
+    """An OpenSim model file cannot be imported.
+
+    Attributes:
+        path: the .osim file.
+        element: the XML element tag at fault (e.g. ``"CustomJoint"``), if known.
+        name: the ``name`` attribute of that element, if known.
+    """
+
+    def __init__(self, message: str, *, path: str = "", element: str = "", name: str = ""):
+        where = ""
+        if element or name:
+            where = f" [{element or 'element'} '{name}']" if name else f" [{element}]"
+        super().__init__(f"{path}{where}: {message}" if path else f"{where.strip()} {message}")
+        self.path = path
+        self.element = element
+        self.name = name
+
+
+class UnsupportedElementError(OsimImportError):
+    """The model uses an OpenSim component or function type the importer does not handle."""
+
+
+class UnknownNameError(PedspineError, KeyError):
+    """A name (coordinate, body, muscle, frame) that the model does not have.
+
+    Attributes:
+        kind: what sort of name it is (``"coordinate"``, ``"body"``...).
+        name: the unknown name.
+        suggestions: close matches among the known names.
+    """
+
+    def __init__(self, kind: str, name: str, known: Iterable[str]):
+        known = list(known)
+        self.kind = kind
+        self.name = name
+        self.suggestions = difflib.get_close_matches(name, known, n=3, cutoff=0.6)
+        hint = f"; did you mean {', '.join(repr(s) for s in self.suggestions)}?" if self.suggestions else ""
+        msg = f"unknown {kind} {name!r}{hint} ({len(known)} {kind}s known)"
+        super().__init__(msg)
+
+    def __str__(self) -> str:  # KeyError would otherwise print the repr of the message
+        return self.args[0]
+
+
+class InvalidValueError(PedspineError, ValueError):
+    """A value is not finite, out of range or of the wrong shape.
+
+    Attributes:
+        what: the quantity at fault, e.g. ``"coordinate 'knee_angle_r'"``.
+        value: the offending value.
+        expected: what would have been accepted.
+    """
+
+    def __init__(self, what: str, value: object, expected: str):
+        self.what = what
+        self.value = value
+        self.expected = expected
+        super().__init__(f"{what} = {value!r} is invalid: expected {expected}")
+
+
+class SidecarError(PedspineError):
+    """A muscle-path sidecar file is malformed or does not match its URDF.
+
+    Attributes:
+        path: the sidecar file.
+        location: JSON path of the offending entry (e.g. ``"muscles/3/path/0"``).
+    """
+
+    def __init__(self, message: str, *, path: str = "", location: str = ""):
+        self.path = path
+        self.location = location
+        where = f" at {location}" if location else ""
+        super().__init__(f"{path}{where}: {message}" if path else f"sidecar{where}: {message}")
+
+
+class ModelMismatchError(PedspineError):
+    """URDF and sidecar disagree (a joint or link the sidecar names is missing)."""

@@ -1,0 +1,66 @@
+"""OpenSim model import: .osim (format 4.x) to URDF + muscle-path sidecar + import report."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ..sidecar import dumps
+from .convert import Conversion, convert, report_text
+from .reader import OsimModel, read_osim
+
+__all__ = ["ImportResult", "OsimModel", "import_osim", "read_osim"]
+
+
+@dataclass(frozen=True)
+class ImportResult:
+    """Files written by :func:`import_osim` and the report they summarise."""
+
+    urdf_path: Path
+    sidecar_path: Path
+    report_path: Path
+    report_text_path: Path
+    report: dict[str, Any]
+
+    @property
+    def text(self) -> str:
+        return report_text(self.report)
+
+
+def import_osim(model_path: str | Path, out_dir: str | Path, *, name: str | None = None
+                ) -> ImportResult:
+    """Import an OpenSim model into ``out_dir`` as ``NAME.urdf``, ``NAME.sidecar.json``,
+    ``NAME.import_report.json`` and ``NAME.import_report.txt`` (NAME: the model file's stem).
+
+    The model is read and converted completely before anything is written; files are written
+    to a temporary folder and then moved into place, so a failure leaves ``out_dir`` as it was.
+
+    Raises:
+        OsimImportError / UnsupportedElementError: bad or unsupported input (names the element).
+    """
+    model_path = Path(model_path)
+    out_dir = Path(out_dir)
+    stem = name or model_path.stem
+    model = read_osim(model_path)
+    conv: Conversion = convert(model, f"{stem}.urdf")
+    files = {
+        f"{stem}.urdf": conv.urdf,
+        f"{stem}.sidecar.json": dumps(conv.sidecar),
+        f"{stem}.import_report.json": dumps(conv.report),
+        f"{stem}.import_report.txt": report_text(conv.report),
+    }
+    out_dir.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=".pedspine-import-", dir=out_dir))
+    try:
+        for fname, text in files.items():
+            (tmp / fname).write_text(text, encoding="utf-8")
+        for fname in files:
+            os.replace(tmp / fname, out_dir / fname)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    paths = [out_dir / f for f in files]
+    return ImportResult(*paths, report=conv.report)

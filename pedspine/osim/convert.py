@@ -1,0 +1,250 @@
+"""Convert a read OpenSim model into URDF text, a muscle-path sidecar and an import report."""
+
+from __future__ import annotations
+
+import math
+import re
+from collections import Counter
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .. import __version__, spatial
+from ..sidecar import FORMAT_NAME, FORMAT_VERSION
+from .joint_chains import Approximation, Step, joint_steps, measure_joint_error, step_transform
+from .reader import GROUND, Muscle, OsimModel, PathPoint
+from .urdf_writer import UrdfJoint, UrdfLink, parse_order, urdf_text
+
+
+@dataclass
+class Conversion:
+    """Everything an import produces, before anything is written."""
+
+    urdf: str
+    sidecar: dict[str, Any]
+    report: dict[str, Any]
+
+
+_SIDE_OF_NAME = re.compile(r"(?:^|[_\-])([rRlL])$")
+_SIDE_OF_BODY = re.compile(r"(?:_|\d)([rRlL])$")
+
+
+def muscle_group(name: str) -> str:
+    """Anatomical group of a fascicle from its name: the first name part, digits stripped.
+
+    ``glmed1_r`` -> ``glmed``, ``MF_m2s_r`` -> ``MF``, ``deepmult-T2-C7`` -> ``deepmult``.
+    """
+    head = re.split(r"[_\-]", name, maxsplit=1)[0]
+    return head.rstrip("0123456789") or head
+
+
+def muscle_side(muscle: Muscle) -> str:
+    """'r', 'l' or 'none': from the name's suffix, else from the bodies the path attaches to."""
+    m = _SIDE_OF_NAME.search(muscle.name)
+    if m:
+        return m.group(1).lower()
+    sides = Counter()
+    for p in muscle.path:
+        b = _SIDE_OF_BODY.search(p.body)
+        if b:
+            sides[b.group(1).lower()] += 1
+    if sides and (len(sides) == 1 or sides.most_common(2)[0][1] > sides.most_common(2)[1][1]):
+        return sides.most_common(1)[0][0]
+    return "none"
+
+
+def _unit(motion: str) -> tuple[str, float]:
+    return ("deg", 180.0 / math.pi) if motion == "rotational" else ("m", 1.0)
+
+
+def _point_record(p: PathPoint) -> dict[str, Any]:
+    rec: dict[str, Any] = {"name": p.name, "kind": p.kind, "link": p.body,
+                           "location_m": [float(v) for v in p.location_m]}
+    if p.kind == "conditional":
+        rec["coordinate"] = p.coordinate
+        rec["active_range_si"] = list(p.range_si)  # type: ignore[arg-type]
+    elif p.kind == "moving":
+        rec["coordinates"] = list(p.moving_coordinates)  # type: ignore[arg-type]
+        rec["functions"] = [f.to_dict() for f in p.moving_functions]  # type: ignore[union-attr]
+        t = p.transform_body_to_frame
+        if t is not None and not np.array_equal(t, np.eye(4)):
+            rec["frame_rotation"] = t[:3, :3].tolist()
+            rec["frame_translation_m"] = t[:3, 3].tolist()
+        del rec["location_m"]
+    return rec
+
+
+def convert(model: OsimModel, urdf_name: str) -> Conversion:
+    """Build the URDF, the sidecar and the import report of a model read by ``read_osim``."""
+    coords = model.coordinates
+    couplers = {c.dependent: c for c in model.couplers}
+
+    links = [UrdfLink(GROUND)] + [
+        UrdfLink(b.name, b.mass_kg, b.com_m, b.inertia_kg_m2) for b in model.bodies.values()
+    ]
+    ujoints: list[UrdfJoint] = []
+    moving: list[Step] = []
+    approximations: list[Approximation] = []
+    approximated_joints = []
+    for joint in model.joints:
+        steps, approx = joint_steps(joint, coords, couplers)
+        approximations += approx
+        if approx:
+            pos_err, rot_err = measure_joint_error(joint, steps, coords, couplers)
+            approximated_joints.append({
+                "joint": joint.name, "child_body": joint.child_body,
+                "coordinates": sorted({a.coordinate for a in approx}),
+                "max_position_error_m": pos_err, "max_orientation_error_rad": rot_err,
+            })
+        current, pending = joint.parent_body, joint.transform_parent_body_to_parent_frame
+        n_moving = 0
+        for s in steps:
+            if s.coordinate is None:
+                pending = pending @ step_transform(s, s.offset)
+                continue
+            c = coords[s.coordinate]
+            lo, hi = sorted(s.multiplier * v + s.offset for v in c.range_si)
+            link = f"{s.name}_link"
+            links.append(UrdfLink(link))
+            ujoints.append(UrdfJoint(s.name, "revolute" if s.kind == "rotation" else "prismatic",
+                                     current, link, pending, s.axis, (lo, hi)))
+            moving.append(s)
+            current, pending, n_moving = link, np.eye(4), n_moving + 1
+        ujoints.append(UrdfJoint(joint.name if n_moving == 0 else f"{joint.name}_child_offset",
+                                 "fixed", current, joint.child_body,
+                                 pending @ spatial.inverse(joint.transform_child_body_to_child_frame)))
+
+    # Pinocchio keeps one configuration variable per independent coordinate: the first of its
+    # joints in parse order; every other joint of that coordinate mimics it.
+    order = {name: i for i, name in enumerate(parse_order(GROUND, ujoints))}
+    by_coordinate: dict[str, list[Step]] = {}
+    for s in sorted(moving, key=lambda s: order[s.name]):
+        by_coordinate.setdefault(s.coordinate, []).append(s)  # type: ignore[arg-type]
+    primary = {c: steps[0] for c, steps in by_coordinate.items()}
+    index = {j.name: j for j in ujoints}
+    for c, steps in by_coordinate.items():
+        p = primary[c]
+        for s in steps[1:]:
+            mult = s.multiplier / p.multiplier
+            index[s.name].mimic = (p.name, mult, s.offset - mult * p.offset)
+
+    approximated_steps = {f"{a.joint}_{a.axis}" for a in approximations}
+    coordinate_records = []
+    for c in coords.values():
+        unit, scale = _unit(c.motion)
+        coupling = None
+        if c.name in couplers:
+            a, b = couplers[c.name].function.linear_coefficients()  # type: ignore[misc]
+            coupling = {"independent": couplers[c.name].independent, "multiplier": a, "offset": b}
+        joints_of = [
+            {"name": s.name, "multiplier": s.multiplier, "offset": s.offset,
+             "approximated": s.name in approximated_steps}
+            for s in by_coordinate.get(c.name, [])
+        ]
+        p = primary.get(c.name)
+        coordinate_records.append({
+            "name": c.name, "joint": c.joint, "motion": c.motion, "unit": unit,
+            "range": [c.range_si[0] * scale, c.range_si[1] * scale],
+            "default": c.default_si * scale, "locked": c.locked, "clamped": c.clamped,
+            "coupling": coupling, "urdf_joints": joints_of,
+            "pinocchio": None if p is None else {"joint": p.name, "multiplier": p.multiplier,
+                                                 "offset": p.offset},
+        })
+
+    muscles = []
+    for m in model.muscles:
+        muscles.append({
+            "name": m.name, "type": m.type, "group": muscle_group(m.name), "groups": m.groups,
+            "side": muscle_side(m), "max_isometric_force_N": m.max_isometric_force_N,
+            "optimal_fiber_length_m": m.optimal_fiber_length_m,
+            "tendon_slack_length_m": m.tendon_slack_length_m,
+            "pennation_angle_at_optimal_rad": m.pennation_angle_at_optimal_rad,
+            "properties": m.properties, "uses_wrapping": bool(m.wrap_objects),
+            "wrap_objects": m.wrap_objects, "path": [_point_record(p) for p in m.path],
+        })
+
+    source = {"file": model.source_file, "sha256": model.source_sha256,
+              "opensim_document_version": model.version, "importer": f"pedspine {__version__}"}
+    sidecar = {
+        "format": FORMAT_NAME, "format_version": FORMAT_VERSION, "model": model.name,
+        "urdf": urdf_name, "source": source, "credits": model.credits,
+        "gravity_m_per_s2": [float(g) for g in model.gravity_m_per_s2], "ground_link": GROUND,
+        "bodies": list(model.bodies), "coordinates": coordinate_records, "muscles": muscles,
+    }
+    urdf = urdf_text(model.name, links, ujoints,
+                     f"Generated by pedspine {__version__} from {model.source_file} "
+                     f"(sha256 {model.source_sha256}); muscles and coordinates are in the sidecar.")
+
+    n_locked = sum(c.locked for c in coords.values())
+    report = {
+        "model": model.name, "source": source,
+        "counts": {
+            "bodies": len(model.bodies), "joints": len(model.joints),
+            "coordinates": len(coords), "locked_coordinates": n_locked,
+            "coupled_coordinates": len(couplers),
+            "pinocchio_degrees_of_freedom": len(primary),
+            "urdf_joints": len(ujoints), "mimic_joints": sum(j.mimic is not None for j in ujoints),
+            "muscles": len(model.muscles),
+            "muscles_with_wrapping": sum(bool(m.wrap_objects) for m in model.muscles),
+            "total_mass_kg": float(sum(b.mass_kg for b in model.bodies.values())),
+        },
+        "approximations": [
+            {"joint": a.joint, "axis": a.axis, "kind": a.kind, "coordinate": a.coordinate,
+             "function": a.function, "range_si": list(a.range_si), "slope": a.slope,
+             "offset": a.offset, "max_value_error": a.max_value_error,
+             "max_value_error_unit": "rad" if a.kind == "rotation" else "m",
+             "max_derivative_error": a.max_derivative_error}
+            for a in approximations
+        ],
+        "approximated_joints": approximated_joints,
+        "wrapping_muscles": [{"name": m.name, "wrap_objects": m.wrap_objects}
+                             for m in model.muscles if m.wrap_objects],
+        "not_imported": [{"type": t, "name": n, "reason": "not a muscle (actuators are not "
+                          "imported; pedspine adds its own reserves)"}
+                         for t, n in model.skipped_forces],
+        "notes": [
+            "Locked coordinates are fixed joints at their default value.",
+            "Coupled coordinates are URDF mimic joints of their independent coordinate.",
+            "An approximated axis follows the straight line through its exact value at the "
+            "coordinate's default, with the least-squares slope over the coordinate's range; "
+            "max_value_error is the worst case over that range.",
+            "Wrapping is not modelled: muscles listed under wrapping_muscles are flagged "
+            "(uses_wrapping) in the sidecar and their straight-line path differs from OpenSim's.",
+        ],
+    }
+    return Conversion(urdf, sidecar, report)
+
+
+def report_text(report: dict[str, Any]) -> str:
+    """Human-readable form of an import report."""
+    c = report["counts"]
+    lines = [
+        f"pedspine import report: {report['model']} ({report['source']['file']})",
+        f"  bodies {c['bodies']}, joints {c['joints']}, coordinates {c['coordinates']} "
+        f"({c['locked_coordinates']} locked, {c['coupled_coordinates']} coupled), "
+        f"Pinocchio dofs {c['pinocchio_degrees_of_freedom']}",
+        f"  URDF joints {c['urdf_joints']} ({c['mimic_joints']} mimic), muscles {c['muscles']} "
+        f"({c['muscles_with_wrapping']} use wrapping), total mass {c['total_mass_kg']:.3f} kg",
+    ]
+    if report["approximations"]:
+        lines.append("  approximations (URDF cannot express these exactly):")
+        for a in report["approximations"]:
+            lines.append(
+                f"    {a['joint']}.{a['axis']}: {a['function']} of {a['coordinate']} -> line; "
+                f"max error {a['max_value_error']:.3g} {a['max_value_error_unit']}, slope error "
+                f"{a['max_derivative_error']:.3g}")
+        for j in report["approximated_joints"]:
+            lines.append(
+                f"    joint {j['joint']} (child {j['child_body']}): child frame within "
+                f"{j['max_position_error_m'] * 1000:.3g} mm, {j['max_orientation_error_rad']:.3g} rad")
+    else:
+        lines.append("  no approximations: the URDF reproduces the OpenSim kinematics exactly")
+    if report["wrapping_muscles"]:
+        names = [m["name"] for m in report["wrapping_muscles"]]
+        shown = ", ".join(names[:8]) + (", ..." if len(names) > 8 else "")
+        lines.append(f"  muscles using wrapping (flagged, not modelled): {len(names)}: {shown}")
+    if report["not_imported"]:
+        kinds = Counter(x["type"] for x in report["not_imported"])
+        lines.append("  not imported: " + ", ".join(f"{n} {t}" for t, n in sorted(kinds.items())))
+    return "\n".join(lines) + "\n"

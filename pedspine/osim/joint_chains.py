@@ -1,0 +1,194 @@
+"""Decompose OpenSim joints into chains of one-degree-of-freedom URDF joints.
+
+An OpenSim joint places its child frame M in its parent frame F as
+``X_FM = Trans(sum_i t_i(q) a_i) * Rot(a_1, r_1(q)) * Rot(a_2, r_2(q)) * Rot(a_3, r_3(q))``:
+translations along axes of F, then body-fixed rotations. Each axis becomes one URDF joint in
+that order (prismatic or revolute), whose value is an affine function of one *independent*
+coordinate: ``value = multiplier * q + offset`` (SI). Coupled coordinates are composed into
+their independent coordinate here; locked coordinates and constant functions become fixed
+transforms. A function that is not affine in q (a spline, for instance the knee translations
+of Gait2354) cannot be a URDF joint: it is replaced by the straight line through its value at
+the coordinate's default, with the least-squares slope over the coordinate's range, and the
+worst-case error of that replacement is measured and reported (never silently).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import functions as fn
+from .. import spatial
+from .reader import Coordinate, Coupler, Joint, TransformAxis
+
+#: Samples of a coordinate's range used to fit and to measure an approximation.
+APPROXIMATION_SAMPLES = 2001
+
+
+@dataclass(frozen=True)
+class Approximation:
+    """A joint axis whose function of its coordinate URDF cannot express exactly."""
+
+    joint: str
+    axis: str
+    kind: str  # rotation | translation
+    coordinate: str  # the independent coordinate
+    function: str  # OpenSim function type that was replaced
+    range_si: tuple[float, float]
+    slope: float
+    offset: float
+    max_value_error: float  # rad or m
+    max_derivative_error: float  # rad/rad, m/rad or m/m
+
+
+@dataclass(frozen=True)
+class Step:
+    """One element of a joint chain: a fixed transform or a one-dof URDF joint."""
+
+    name: str  # URDF joint name for moving steps, axis name for fixed ones
+    kind: str  # rotation | translation
+    axis: np.ndarray
+    coordinate: str | None  # independent coordinate for moving steps, None when fixed
+    multiplier: float  # moving: value = multiplier * q + offset; fixed: value = offset
+    offset: float
+    direct_coordinate: str | None  # the coordinate named on the OpenSim axis (maybe dependent)
+
+
+def independent_of(name: str, couplers: dict[str, Coupler]) -> tuple[str, float, float]:
+    """(independent coordinate, a, b) with coordinate ``name`` = a * independent + b."""
+    a, b = 1.0, 0.0
+    seen = set()
+    while name in couplers:
+        if name in seen:
+            raise ValueError(f"circular coordinate couplings through {name!r}")
+        seen.add(name)
+        ca, cb = couplers[name].function.linear_coefficients()  # type: ignore[misc]
+        a, b = a * ca, a * cb + b
+        name = couplers[name].independent
+    return name, a, b
+
+
+def fit_affine(func: fn.Function, a: float, b: float, q_range: tuple[float, float],
+               q_anchor: float) -> tuple[float, float, float, float]:
+    """Straight line through g(q_anchor) with least-squares slope, g(q) = func(a q + b).
+
+    Returns (slope, offset, max |g - line|, max |g' - slope|) over ``q_range``.
+    """
+    q = np.linspace(q_range[0], q_range[1], APPROXIMATION_SAMPLES)
+    g = np.asarray(func.value(a * q + b))
+    dg = a * np.asarray(func.derivative(a * q + b))
+    g0 = float(func.value(a * q_anchor + b))
+    dq = q - q_anchor
+    denom = float(dq @ dq)
+    slope = float(dq @ (g - g0) / denom) if denom > 0 else 0.0
+    offset = g0 - slope * q_anchor
+    line = slope * q + offset
+    return slope, offset, float(np.max(np.abs(g - line))), float(np.max(np.abs(dg - slope)))
+
+
+def axis_steps(
+    joint: Joint,
+    ax: TransformAxis,
+    coordinates: dict[str, Coordinate],
+    couplers: dict[str, Coupler],
+) -> tuple[Step, Approximation | None]:
+    """The chain step of one transform axis, and its approximation if one was needed."""
+    name = f"{joint.name}_{ax.name}"
+    fixed = Step(name, ax.kind, ax.axis, None, 0.0, 0.0, ax.coordinate)
+    if ax.coordinate is None:
+        return _with(fixed, offset=float(ax.function.value(0.0))), None
+    ind, a, b = independent_of(ax.coordinate, couplers)
+    coord = coordinates[ind]
+    direct = coordinates[ax.coordinate]
+    if coord.locked or direct.locked or a == 0.0:
+        q_direct = direct.default_si if direct.locked else a * coord.default_si + b
+        return _with(fixed, offset=float(ax.function.value(q_direct))), None
+    lin = ax.function.linear_coefficients()
+    approx = None
+    if lin is not None:
+        slope, offset = lin[0] * a, lin[0] * b + lin[1]
+    else:
+        slope, offset, err, derr = fit_affine(ax.function, a, b, coord.range_si,
+                                              coord.default_si)
+        approx = Approximation(joint.name, ax.name, ax.kind, ind, ax.function.kind,
+                               coord.range_si, slope, offset, err, derr)
+    if slope == 0.0:
+        return _with(fixed, offset=offset), approx
+    return Step(name, ax.kind, ax.axis, ind, slope, offset, ax.coordinate), approx
+
+
+def _with(step: Step, *, offset: float) -> Step:
+    return Step(step.name, step.kind, step.axis, None, 0.0, offset, step.direct_coordinate)
+
+
+def joint_steps(joint: Joint, coordinates, couplers) -> tuple[list[Step], list[Approximation]]:
+    """The chain of a joint: its translations (parent-frame axes), then its rotations."""
+    steps, approximations = [], []
+    for ax in joint.translations + joint.rotations:
+        step, approx = axis_steps(joint, ax, coordinates, couplers)
+        steps.append(step)
+        if approx is not None:
+            approximations.append(approx)
+    return steps, approximations
+
+
+def step_transform(step: Step, value: float) -> np.ndarray:
+    """4x4 transform produced by a step at the given axis value (rad or m)."""
+    if step.kind == "rotation":
+        return spatial.transform(rotation=spatial.rotation_about_axis(step.axis, value))
+    return spatial.transform(translation=step.axis * value)
+
+
+def motion_transform(axes: list[TransformAxis], values: list[float]) -> np.ndarray:
+    """X_FM of a joint given the value of each of its axes (translations first)."""
+    t = np.eye(4)
+    for ax, v in zip(axes, values, strict=True):
+        t = t @ (spatial.transform(translation=ax.axis * v) if ax.kind == "translation"
+                 else spatial.transform(rotation=spatial.rotation_about_axis(ax.axis, v)))
+    return t
+
+
+def measure_joint_error(
+    joint: Joint, steps: list[Step], coordinates, couplers, n_samples: int = 4096, seed: int = 0
+) -> tuple[float, float]:
+    """Worst-case (position m, orientation rad) error of X_FM over the joint's coordinate ranges.
+
+    Samples seeded random values of the independent coordinates the joint depends on, plus the
+    corners of their ranges, and compares OpenSim's exact motion with the chain's.
+    """
+    axes = joint.translations + joint.rotations
+    inds = sorted({s.coordinate for s in steps if s.coordinate is not None}
+                  | {independent_of(a.coordinate, couplers)[0] for a in axes
+                     if a.coordinate is not None})
+    inds = [c for c in inds if not coordinates[c].locked]
+    rng = np.random.default_rng(seed)
+    lo = np.array([coordinates[c].range_si[0] for c in inds])
+    hi = np.array([coordinates[c].range_si[1] for c in inds])
+    samples = [lo + (hi - lo) * rng.random(len(inds)) for _ in range(n_samples)]
+    samples += [lo, hi, np.array([coordinates[c].default_si for c in inds])]
+    worst_p, worst_r = 0.0, 0.0
+    for sample in samples:
+        qi = dict(zip(inds, sample, strict=True))
+        exact_values = []
+        for ax in axes:
+            if ax.coordinate is None:
+                exact_values.append(float(ax.function.value(0.0)))
+                continue
+            ind, a, b = independent_of(ax.coordinate, couplers)
+            direct = coordinates[ax.coordinate]
+            if direct.locked:
+                qd = direct.default_si
+            elif coordinates[ind].locked:
+                qd = a * coordinates[ind].default_si + b
+            else:
+                qd = a * qi[ind] + b
+            exact_values.append(float(ax.function.value(qd)))
+        exact = motion_transform(axes, exact_values)
+        chain = np.eye(4)
+        for s in steps:
+            v = s.offset if s.coordinate is None else s.multiplier * qi[s.coordinate] + s.offset
+            chain = chain @ step_transform(s, v)
+        worst_p = max(worst_p, float(np.linalg.norm(exact[:3, 3] - chain[:3, 3])))
+        worst_r = max(worst_r, spatial.rotation_angle_rad(exact[:3, :3].T @ chain[:3, :3]))
+    return worst_p, worst_r

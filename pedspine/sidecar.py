@@ -1,0 +1,208 @@
+"""The muscle-path sidecar: what a URDF cannot carry (coordinates, couplings, muscles).
+
+The format is JSON, versioned by ``format_version`` and described by the JSON Schema
+``pedspine/schemas/sidecar-v1.schema.json`` (documented in ``docs/sidecar.md``). This module
+reads it into typed records and writes it deterministically.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from functools import cache
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import functions as fn
+from .exceptions import SidecarError
+
+FORMAT_NAME = "pedspine-sidecar"
+FORMAT_VERSION = 1
+
+
+@dataclass(frozen=True)
+class JointLink:
+    """A URDF joint that follows a coordinate: joint value = multiplier * q_SI + offset."""
+
+    name: str
+    multiplier: float
+    offset: float
+    approximated: bool = False
+
+
+@dataclass(frozen=True)
+class CoordinateSpec:
+    name: str
+    joint: str
+    motion: str  # rotational | translational
+    unit: str  # deg | m (user-facing unit of range and default)
+    range_si: tuple[float, float]
+    default_si: float
+    locked: bool
+    clamped: bool
+    coupling: tuple[str, float, float] | None  # (independent, multiplier, offset), SI
+    urdf_joints: tuple[JointLink, ...]
+    pinocchio: JointLink | None  # q_pin = multiplier * q_SI + offset
+
+    @property
+    def to_si(self) -> float:
+        """Factor from the user unit to SI (pi/180 for degrees)."""
+        return math.pi / 180.0 if self.unit == "deg" else 1.0
+
+
+@dataclass(frozen=True)
+class PathPointSpec:
+    name: str
+    kind: str  # fixed | conditional | moving
+    link: str
+    location_m: np.ndarray | None  # fixed and conditional points, in the link frame
+    coordinate: str | None = None  # conditional
+    active_range_si: tuple[float, float] | None = None
+    coordinates: tuple[str, str, str] | None = None  # moving: x, y, z
+    functions: tuple[fn.Function, fn.Function, fn.Function] | None = None
+    frame_rotation: np.ndarray | None = None  # moving points defined in an offset frame
+    frame_translation_m: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class MuscleSpec:
+    name: str
+    type: str
+    group: str
+    groups: tuple[str, ...]
+    side: str
+    max_isometric_force_N: float
+    optimal_fiber_length_m: float
+    tendon_slack_length_m: float
+    pennation_angle_at_optimal_rad: float
+    properties: dict[str, float]
+    uses_wrapping: bool
+    wrap_objects: tuple[str, ...]
+    path: tuple[PathPointSpec, ...]
+
+
+@dataclass(frozen=True)
+class Sidecar:
+    model: str
+    urdf: str
+    source: dict[str, str]
+    gravity_m_per_s2: np.ndarray
+    ground_link: str
+    bodies: tuple[str, ...]
+    coordinates: tuple[CoordinateSpec, ...]
+    muscles: tuple[MuscleSpec, ...]
+
+
+@cache
+def schema() -> dict[str, Any]:
+    """The JSON Schema of the current format version."""
+    text = resources.files("pedspine").joinpath("schemas/sidecar-v1.schema.json").read_text()
+    return json.loads(text)
+
+
+def validate(doc: dict[str, Any], path: str = "") -> None:
+    """Raise SidecarError naming the first place where ``doc`` breaks the schema."""
+    import jsonschema
+
+    if doc.get("format") != FORMAT_NAME:
+        raise SidecarError(f"not a pedspine sidecar (format {doc.get('format')!r}, expected "
+                           f"{FORMAT_NAME!r})", path=path)
+    if doc.get("format_version") != FORMAT_VERSION:
+        raise SidecarError(f"format_version {doc.get('format_version')!r} is not supported "
+                           f"(this pedspine reads version {FORMAT_VERSION})", path=path)
+    validator = jsonschema.Draft202012Validator(schema())
+    errors = sorted(validator.iter_errors(doc), key=lambda e: list(e.absolute_path))
+    if errors:
+        e = errors[0]
+        raise SidecarError(e.message, path=path, location="/".join(map(str, e.absolute_path)))
+
+
+def _point(rec: dict[str, Any]) -> PathPointSpec:
+    kind = rec["kind"]
+    if kind == "moving":
+        rot = rec.get("frame_rotation")
+        tr = rec.get("frame_translation_m")
+        return PathPointSpec(
+            rec["name"], kind, rec["link"], None, coordinates=tuple(rec["coordinates"]),
+            functions=tuple(fn.function_from_dict(f) for f in rec["functions"]),
+            frame_rotation=None if rot is None else np.array(rot, dtype=float),
+            frame_translation_m=None if tr is None else np.array(tr, dtype=float),
+        )
+    return PathPointSpec(
+        rec["name"], kind, rec["link"], np.array(rec["location_m"], dtype=float),
+        coordinate=rec.get("coordinate"),
+        active_range_si=tuple(rec["active_range_si"]) if kind == "conditional" else None,
+    )
+
+
+def from_dict(doc: dict[str, Any], path: str = "") -> Sidecar:
+    """Typed records of a sidecar document (validated first)."""
+    validate(doc, path)
+    coords = []
+    names = set()
+    for i, c in enumerate(doc["coordinates"]):
+        if c["name"] in names:
+            raise SidecarError(f"coordinate {c['name']!r} appears twice", path=path,
+                               location=f"coordinates/{i}")
+        names.add(c["name"])
+        to_si = math.pi / 180.0 if c["unit"] == "deg" else 1.0
+        cp = c["coupling"]
+        pin = c["pinocchio"]
+        coords.append(CoordinateSpec(
+            name=c["name"], joint=c["joint"], motion=c["motion"], unit=c["unit"],
+            range_si=(c["range"][0] * to_si, c["range"][1] * to_si),
+            default_si=c["default"] * to_si, locked=c["locked"], clamped=c["clamped"],
+            coupling=None if cp is None else (cp["independent"], cp["multiplier"], cp["offset"]),
+            urdf_joints=tuple(JointLink(j["name"], j["multiplier"], j["offset"],
+                                        j["approximated"]) for j in c["urdf_joints"]),
+            pinocchio=None if pin is None else JointLink(pin["joint"], pin["multiplier"],
+                                                         pin["offset"]),
+        ))
+    for i, c in enumerate(coords):
+        if c.coupling is not None and c.coupling[0] not in names:
+            raise SidecarError(f"coupling names unknown coordinate {c.coupling[0]!r}", path=path,
+                               location=f"coordinates/{i}/coupling")
+    muscles = []
+    for m in doc["muscles"]:
+        muscles.append(MuscleSpec(
+            name=m["name"], type=m["type"], group=m["group"], groups=tuple(m["groups"]),
+            side=m["side"], max_isometric_force_N=m["max_isometric_force_N"],
+            optimal_fiber_length_m=m["optimal_fiber_length_m"],
+            tendon_slack_length_m=m["tendon_slack_length_m"],
+            pennation_angle_at_optimal_rad=m["pennation_angle_at_optimal_rad"],
+            properties=dict(m["properties"]), uses_wrapping=m["uses_wrapping"],
+            wrap_objects=tuple(m["wrap_objects"]), path=tuple(_point(p) for p in m["path"]),
+        ))
+    for i, m in enumerate(muscles):
+        for j, p in enumerate(m.path):
+            for c in (p.coordinate, *(p.coordinates or ())):
+                if c is not None and c not in names:
+                    raise SidecarError(f"path point uses unknown coordinate {c!r}", path=path,
+                                       location=f"muscles/{i}/path/{j}")
+    return Sidecar(
+        model=doc["model"], urdf=doc["urdf"], source=dict(doc["source"]),
+        gravity_m_per_s2=np.array(doc["gravity_m_per_s2"], dtype=float),
+        ground_link=doc["ground_link"], bodies=tuple(doc["bodies"]),
+        coordinates=tuple(coords), muscles=tuple(muscles),
+    )
+
+
+def load(path: str | Path) -> Sidecar:
+    """Read and validate a sidecar file."""
+    path = Path(path)
+    try:
+        doc = json.loads(path.read_text())
+    except OSError as exc:
+        raise SidecarError(f"cannot read: {exc.strerror}", path=str(path)) from exc
+    except json.JSONDecodeError as exc:
+        raise SidecarError(f"not JSON: {exc}", path=str(path)) from exc
+    return from_dict(doc, str(path))
+
+
+def dumps(doc: dict[str, Any]) -> str:
+    """Deterministic JSON text of a sidecar (or report) document."""
+    return json.dumps(doc, indent=1, ensure_ascii=False, allow_nan=False) + "\n"

@@ -1,0 +1,87 @@
+"""Small rigid-transform helpers on 4x4 homogeneous matrices (numpy, SI units).
+
+A transform ``transform_a_to_b`` maps coordinates of a point expressed in frame b into frame a
+(``p_a = T_a_b @ p_b``), i.e. it is the placement of frame b in frame a.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def rotation_about_axis(axis: np.ndarray, angle_rad: float) -> np.ndarray:
+    """3x3 rotation by ``angle_rad`` about the unit ``axis`` (Rodrigues)."""
+    x, y, z = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    c, s = math.cos(angle_rad), math.sin(angle_rad)
+    v = 1.0 - c
+    return np.array(
+        [
+            [c + x * x * v, x * y * v - z * s, x * z * v + y * s],
+            [y * x * v + z * s, c + y * y * v, y * z * v - x * s],
+            [z * x * v - y * s, z * y * v + x * s, c + z * z * v],
+        ]
+    )
+
+
+def body_fixed_xyz(angles_rad: np.ndarray) -> np.ndarray:
+    """3x3 rotation of a body-fixed X-Y-Z sequence (OpenSim's frame ``orientation``)."""
+    a, b, c = angles_rad
+    return (
+        rotation_about_axis(np.array([1.0, 0, 0]), a)
+        @ rotation_about_axis(np.array([0, 1.0, 0]), b)
+        @ rotation_about_axis(np.array([0, 0, 1.0]), c)
+    )
+
+
+def transform(rotation: np.ndarray | None = None, translation: np.ndarray | None = None) -> np.ndarray:
+    """4x4 homogeneous transform from a 3x3 rotation and a 3-vector translation."""
+    t = np.eye(4)
+    if rotation is not None:
+        t[:3, :3] = rotation
+    if translation is not None:
+        t[:3, 3] = translation
+    return t
+
+
+def inverse(t: np.ndarray) -> np.ndarray:
+    """Inverse of a rigid 4x4 transform."""
+    r = t[:3, :3]
+    out = np.eye(4)
+    out[:3, :3] = r.T
+    out[:3, 3] = -r.T @ t[:3, 3]
+    return out
+
+
+def rpy_from_rotation(r: np.ndarray) -> tuple[float, float, float]:
+    """URDF roll-pitch-yaw (R = Rz(yaw) Ry(pitch) Rx(roll)) of a 3x3 rotation.
+
+    Robust near pitch = +-pi/2, where roll and yaw are split so that the rotation is
+    reproduced to rounding error.
+    """
+    sy = -r[2, 0]
+    cy = math.hypot(r[0, 0], r[1, 0])
+    pitch = math.atan2(sy, cy)
+    if cy > 1e-9:
+        roll = math.atan2(r[2, 1], r[2, 2])
+        yaw = math.atan2(r[1, 0], r[0, 0])
+    else:  # gimbal lock: only roll - yaw (or roll + yaw) is defined
+        yaw = 0.0
+        roll = math.atan2(-r[1, 2], r[1, 1])
+    return roll, pitch, yaw
+
+
+def rotation_from_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """3x3 rotation of URDF roll-pitch-yaw angles."""
+    return (
+        rotation_about_axis(np.array([0, 0, 1.0]), yaw)
+        @ rotation_about_axis(np.array([0, 1.0, 0]), pitch)
+        @ rotation_about_axis(np.array([1.0, 0, 0]), roll)
+    )
+
+
+def rotation_angle_rad(r: np.ndarray) -> float:
+    """Angle of the rotation r (0..pi), accurate for small angles."""
+    skew = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
+    return math.atan2(0.5 * float(np.linalg.norm(skew)), 0.5 * (float(np.trace(r)) - 1.0))
