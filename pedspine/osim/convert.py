@@ -99,6 +99,7 @@ def convert(model: OsimModel, urdf_name: str) -> Conversion:
             })
         current, pending = joint.parent_body, joint.transform_parent_body_to_parent_frame
         n_moving = 0
+        joint_record = approximated_joints[-1] if approx else {}
         for s in steps:
             if s.coordinate is None:
                 pending = pending @ step_transform(s, s.offset)
@@ -111,6 +112,8 @@ def convert(model: OsimModel, urdf_name: str) -> Conversion:
                                      current, link, pending, s.axis, (lo, hi)))
             moving.append(s)
             current, pending, n_moving = link, np.eye(4), n_moving + 1
+        if joint_record:
+            joint_record["motion_frame_link"] = current  # the frame M the errors refer to
         ujoints.append(UrdfJoint(joint.name if n_moving == 0 else f"{joint.name}_child_offset",
                                  "fixed", current, joint.child_body,
                                  pending @ spatial.inverse(joint.transform_child_body_to_child_frame)))
@@ -191,7 +194,8 @@ def convert(model: OsimModel, urdf_name: str) -> Conversion:
         },
         "approximations": [
             {"joint": a.joint, "axis": a.axis, "kind": a.kind, "coordinate": a.coordinate,
-             "function": a.function, "range_si": list(a.range_si), "slope": a.slope,
+             "axis_coordinate": a.axis_coordinate,
+             "axis_coordinate_line": list(a.axis_coordinate_line), "function": a.function, "range_si": list(a.range_si), "slope": a.slope,
              "offset": a.offset, "max_value_error": a.max_value_error,
              "max_value_error_unit": "rad" if a.kind == "rotation" else "m",
              "max_derivative_error": a.max_derivative_error}

@@ -34,10 +34,12 @@ class Approximation:
     axis: str
     kind: str  # rotation | translation
     coordinate: str  # the independent coordinate
+    axis_coordinate: str  # the coordinate the OpenSim axis names (maybe coupled to the above)
     function: str  # OpenSim function type that was replaced
     range_si: tuple[float, float]
-    slope: float
+    slope: float  # value = slope * q_independent + offset
     offset: float
+    axis_coordinate_line: tuple[float, float]  # the same line in terms of axis_coordinate
     max_value_error: float  # rad or m
     max_derivative_error: float  # rad/rad, m/rad or m/m
 
@@ -111,8 +113,9 @@ def axis_steps(
     else:
         slope, offset, err, derr = fit_affine(ax.function, a, b, coord.range_si,
                                               coord.default_si)
-        approx = Approximation(joint.name, ax.name, ax.kind, ind, ax.function.kind,
-                               coord.range_si, slope, offset, err, derr)
+        approx = Approximation(joint.name, ax.name, ax.kind, ind, ax.coordinate,
+                               ax.function.kind, coord.range_si, slope, offset,
+                               (slope / a, offset - slope * b / a), err, derr)
     if slope == 0.0:
         return _with(fixed, offset=offset), approx
     return Step(name, ax.kind, ax.axis, ind, slope, offset, ax.coordinate), approx

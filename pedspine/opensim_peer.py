@@ -1,0 +1,91 @@
+"""OpenSim 4.6 as a peer: the same model and poses evaluated by OpenSim, for cross-checks.
+
+Used by the tests and the benchmarks, never by pedspine itself. Needs the ``opensim`` wheel
+(``pip install 'pedspine[opensim]'``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+
+INSTALL_HINT = "OpenSim is needed for this cross-check: pip install 'pedspine[opensim]' (opensim==4.6)"
+
+
+def import_opensim():
+    """The ``opensim`` module, with an install hint when it is missing."""
+    try:
+        import opensim
+    except ImportError as exc:
+        raise ImportError(INSTALL_HINT) from exc
+    opensim.Logger.setLevelString("error")
+    return opensim
+
+
+class OpenSimPeer:
+    """An OpenSim model with all forces switched off (gravity only) and helpers to pose it."""
+
+    def __init__(self, osim_path: str | Path, *, forces: bool = False):
+        osim = import_opensim()
+        self.osim = osim
+        self.model = osim.Model(str(osim_path))
+        if not forces:
+            fs = self.model.getForceSet()
+            for i in range(fs.getSize()):
+                fs.get(i).set_appliesForce(False)
+        self.state = self.model.initSystem()
+        cs = self.model.getCoordinateSet()
+        self.coordinates = {cs.get(i).getName(): cs.get(i) for i in range(cs.getSize())}
+        self.mobility_index = {name: self._mobility_index(c) for name, c in self.coordinates.items()}
+
+    def _mobility_index(self, coordinate) -> int:
+        """Index of a coordinate's generalised speed in the state (found by setting it)."""
+        for c in self.coordinates.values():
+            c.setSpeedValue(self.state, 0.0)
+        coordinate.setSpeedValue(self.state, 1.0)
+        u = self.state.getU()
+        index = [i for i in range(u.size()) if u.get(i) != 0.0]
+        coordinate.setSpeedValue(self.state, 0.0)
+        if len(index) != 1:
+            raise RuntimeError(f"cannot locate the speed of {coordinate.getName()!r}")
+        return index[0]
+
+    def set_pose(self, values_si: Mapping[str, float]) -> None:
+        """Set coordinate values (SI); every coordinate not given keeps its default."""
+        for name, c in self.coordinates.items():
+            if c.getLocked(self.state):
+                continue
+            value = values_si.get(name, c.getDefaultValue())
+            c.setValue(self.state, float(value), False)
+        self.model.realizePosition(self.state)
+
+    def body_placements(self) -> dict[str, np.ndarray]:
+        """4x4 placement of every body frame in ground."""
+        out = {}
+        bs = self.model.getBodySet()
+        for i in range(bs.getSize()):
+            b = bs.get(i)
+            t = b.getTransformInGround(self.state)
+            r = t.R()
+            m = np.eye(4)
+            m[:3, :3] = [[r.get(a, b_) for b_ in range(3)] for a in range(3)]
+            p = t.p()
+            m[:3, 3] = [p.get(0), p.get(1), p.get(2)]
+            out[b.getName()] = m
+        return out
+
+    def muscle_lengths(self) -> dict[str, float]:
+        ms = self.model.getMuscles()
+        return {ms.get(i).getName(): ms.get(i).getLength(self.state) for i in range(ms.getSize())}
+
+    def gravity_forces(self) -> dict[str, float]:
+        """Inverse-dynamics generalised forces (N·m or N) at zero speed and acceleration."""
+        osim = self.osim
+        for c in self.coordinates.values():
+            c.setSpeedValue(self.state, 0.0)
+        self.model.realizeVelocity(self.state)
+        solver = osim.InverseDynamicsSolver(self.model)
+        tau = solver.solve(self.state, osim.Vector(self.state.getNU(), 0.0))
+        return {name: tau.get(i) for name, i in self.mobility_index.items()}

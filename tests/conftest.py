@@ -1,0 +1,42 @@
+"""Shared fixtures: the source models of ../shared/models, imported once per session."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+SHARED_MODELS = REPO.parent / "shared" / "models"
+SOURCE_MODELS = ("gait2354_simbody", "cyclistFullBodyMuscle", "Christophy2012_lumbar_skeleton")
+
+HAVE_OPENSIM = importlib.util.find_spec("opensim") is not None
+OPENSIM_REASON = "the opensim wheel (OpenSim 4.6) is not installed: pip install '.[opensim]'"
+SHARED_REASON = f"the source models are not present at {SHARED_MODELS}"
+
+
+def source_model(name: str) -> Path:
+    path = SHARED_MODELS / f"{name}.osim"
+    if not path.is_file():
+        pytest.skip(SHARED_REASON)
+    return path
+
+
+@pytest.fixture(scope="session")
+def imported(tmp_path_factory):
+    """Import a source model once per session; returns (osim path, ImportResult)."""
+    from pedspine.osim import import_osim
+
+    cache = {}
+
+    def get(name: str):
+        if name not in cache:
+            osim = source_model(name)
+            cache[name] = (osim, import_osim(osim, tmp_path_factory.mktemp(name)))
+        return cache[name]
+
+    return get
+
+
+requires_opensim = pytest.mark.skipif(not HAVE_OPENSIM, reason=OPENSIM_REASON)
