@@ -1,8 +1,7 @@
 """Scalar functions of one coordinate, with OpenSim's semantics.
 
 OpenSim describes joint axes, coupled coordinates and moving path points with functions of a
-coordinate (``Constant``, ``LinearFunction``, ``SimmSpline``, ``NaturalCubicSpline``,
-``PiecewiseLinearFunction``, ``PolynomialFunction``, ``MultiplierFunction``). This module
+coordinate (``Constant``, ``LinearFunction``, ``SimmSpline``, ``PiecewiseLinearFunction``,, ``PolynomialFunction``, ``MultiplierFunction``). This module
 evaluates them exactly as OpenSim 4.6 does (proven in ``tests/test_functions.py`` against the
 ``opensim`` wheel), including linear extrapolation outside the spline knots, and stores them
 in the sidecar as plain dictionaries.
@@ -254,35 +253,6 @@ class SimmSpline(_Knots):
         return b, c, d
 
 
-class NaturalCubicSpline(_Knots):
-    """Cubic spline with zero second derivative at both end knots."""
-
-    kind = "NaturalCubicSpline"
-
-    def _coefficients(self, x: np.ndarray, y: np.ndarray):
-        n = len(x)
-        h = np.diff(x)
-        m = np.zeros(n)  # second derivatives at the knots
-        if n > 2:
-            a = np.zeros((n - 2, n - 2))
-            r = np.zeros(n - 2)
-            for k in range(n - 2):
-                a[k, k] = 2.0 * (h[k] + h[k + 1])
-                if k > 0:
-                    a[k, k - 1] = h[k]
-                if k < n - 3:
-                    a[k, k + 1] = h[k + 1]
-                r[k] = 6.0 * ((y[k + 2] - y[k + 1]) / h[k + 1] - (y[k + 1] - y[k]) / h[k])
-            m[1:-1] = np.linalg.solve(a, r)
-        b = np.zeros(n)
-        c = m / 2.0
-        d = np.zeros(n)
-        b[:-1] = (y[1:] - y[:-1]) / h - h * (2.0 * m[:-1] + m[1:]) / 6.0
-        d[:-1] = (m[1:] - m[:-1]) / (6.0 * h)
-        b[-1] = b[-2] + 2.0 * c[-2] * h[-1] + 3.0 * d[-2] * h[-1] ** 2
-        return b, c, d
-
-
 class PiecewiseLinear(_Knots):
     """Straight lines between the knots; beyond them the end segments continue."""
 
@@ -296,7 +266,7 @@ class PiecewiseLinear(_Knots):
         return b, np.zeros(n), np.zeros(n)
 
 
-_KNOT_TYPES = {cls.kind: cls for cls in (SimmSpline, NaturalCubicSpline, PiecewiseLinear)}
+_KNOT_TYPES = {cls.kind: cls for cls in (SimmSpline, PiecewiseLinear)}
 
 
 def function_from_dict(spec: dict[str, Any]) -> Function:

@@ -81,11 +81,39 @@ class OpenSimPeer:
         return {ms.get(i).getName(): ms.get(i).getLength(self.state) for i in range(ms.getSize())}
 
     def gravity_forces(self) -> dict[str, float]:
-        """Inverse-dynamics generalised forces (N·m or N) at zero speed and acceleration."""
+        """Inverse-dynamics generalised forces (N·m or N) at zero speed and acceleration,
+        conjugate to the coordinates' rates.
+
+        OpenSim's generalised speeds equal the coordinates' rates except for BallJoint and
+        FreeJoint, whose speeds are the angular velocity components in the parent frame F; for
+        those, OpenSim's moments about F's axes (tau_u) are mapped to forces conjugate to the
+        body-fixed X-Y-Z angles: tau_q = E^T tau_u with omega_F = E(q) qdot.
+        """
         osim = self.osim
         for c in self.coordinates.values():
             c.setSpeedValue(self.state, 0.0)
         self.model.realizeVelocity(self.state)
         solver = osim.InverseDynamicsSolver(self.model)
         tau = solver.solve(self.state, osim.Vector(self.state.getNU(), 0.0))
-        return {name: tau.get(i) for name, i in self.mobility_index.items()}
+        out = {name: tau.get(i) for name, i in self.mobility_index.items()}
+        joints = self.model.getJointSet()
+        for i in range(joints.getSize()):
+            j = joints.get(i)
+            if j.getConcreteClassName() not in ("BallJoint", "FreeJoint"):
+                continue
+            names = [j.get_coordinates(k).getName() for k in range(3)]
+            angles = [self.coordinates[n].getValue(self.state) for n in names]
+            tau_u = np.array([out[n] for n in names])
+            tau_q = euler_xyz_rate_matrix(angles).T @ tau_u
+            out.update(zip(names, (float(t) for t in tau_q), strict=True))
+        return out
+
+
+def euler_xyz_rate_matrix(angles_rad) -> np.ndarray:
+    """E with omega_F = E @ (a, b, c)' for body-fixed X-Y-Z angles (a, b, c)."""
+    from .spatial import rotation_about_axis
+
+    x, y, z = np.eye(3)
+    rx = rotation_about_axis(x, angles_rad[0])
+    ry = rotation_about_axis(y, angles_rad[1])
+    return np.column_stack([x, rx @ y, rx @ ry @ z])

@@ -102,12 +102,17 @@ def setup(name: str, linearised: bool = False):
     from pathlib import Path
 
     from conftest import source_model
+    from synthetic_osim import synthetic_osim_text
 
     from pedspine.opensim_peer import OpenSimPeer
     from pedspine.osim import import_osim
 
-    osim = source_model(name)
     out = Path(tempfile.mkdtemp(prefix=f"pedspine-{name}-"))
+    if name == "synthetic":
+        osim = out / "synthetic.osim"
+        osim.write_text(synthetic_osim_text())
+    else:
+        osim = source_model(name)
     result = import_osim(osim, out)
     model = Model.load(result.sidecar_path)
     report = json.loads(result.report_path.read_text())
@@ -145,7 +150,10 @@ def pose_both(model: Model, peer, pose: dict[str, float]):
     return q, values, data
 
 
-@pytest.mark.parametrize("name", SOURCE_MODELS)
+MODELS = (*SOURCE_MODELS, "synthetic")
+
+
+@pytest.mark.parametrize("name", MODELS)
 @pytest.mark.parametrize("linearised", [False, True], ids=["source", "linearised"])
 def test_body_placements_match_opensim(name, linearised):
     model, peer, report = setup(name, linearised)
@@ -172,7 +180,7 @@ def test_body_placements_match_opensim(name, linearised):
         failures[:5])
 
 
-@pytest.mark.parametrize("name", ["gait2354_simbody", "cyclistFullBodyMuscle"])
+@pytest.mark.parametrize("name", ["gait2354_simbody", "cyclistFullBodyMuscle", "synthetic"])
 @pytest.mark.parametrize("linearised", [False, True], ids=["source", "linearised"])
 def test_muscle_lengths_match_opensim(name, linearised):
     model, peer, report = setup(name, linearised)
@@ -201,8 +209,12 @@ def test_muscle_lengths_match_opensim(name, linearised):
     assert not failures, f"{name}: " + "; ".join(failures[:5])
 
 
-@pytest.mark.parametrize("name", SOURCE_MODELS)
-@pytest.mark.parametrize("linearised", [False, True], ids=["source", "linearised"])
+# In the synthetic model every coordinate is above an approximated joint: only its linearised
+# form can be compared coordinate by coordinate.
+@pytest.mark.parametrize(("name", "linearised"),
+                         [(n, False) for n in SOURCE_MODELS] + [(n, True) for n in MODELS],
+                         ids=[f"source-{n}" for n in SOURCE_MODELS]
+                         + [f"linearised-{n}" for n in MODELS])
 def test_gravity_inverse_dynamics_matches_opensim(name, linearised):
     import pinocchio as pin
 

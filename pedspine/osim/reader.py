@@ -35,6 +35,10 @@ MILLARD_ACTIVE_CURVE = ("min_norm_active_fiber_length", "transition_norm_fiber_l
                         "max_norm_active_fiber_length", "shallow_ascending_slope",
                         "minimum_value")
 
+#: Function types OpenSim 4.6 reads as another type: a <NaturalCubicSpline> element is
+#: deserialised as a SimmSpline (checked against OpenSim in tests/test_osim_vs_opensim.py).
+RENAMED_FUNCTIONS = {"NaturalCubicSpline": "SimmSpline"}
+
 SUPPORTED_JOINTS = ("CustomJoint", "PinJoint", "WeldJoint", "UniversalJoint", "BallJoint",
                     "FreeJoint")
 
@@ -209,9 +213,8 @@ class _Reader:
                 self.floats(el, "translation", 3, [0, 0, 0]),
             )
             me = self.join(owner, name)
-            # socket paths of a frame are relative to the frame itself
-            self._pending[me] = (self.join(me, "../" + parent) if not parent.startswith("/")
-                                 else parent, t, name)
+            # a socket's path is relative to the component that owns it (here the frame)
+            self._pending[me] = (self.join(me, parent), t, name)
             self.collect_offset_frames(el.find("components"), me)
 
     def frame(self, abs_path: str, el: ET.Element, depth: int = 0) -> tuple[str, np.ndarray]:
@@ -223,6 +226,11 @@ class _Reader:
             body, t_body_parent = self.frame(parent, el, depth + 1)
             self.frames[abs_path] = (body, t_body_parent @ t)
             return self.frames[abs_path]
+        # legacy files name frames without a valid path: accept a unique name match
+        leaf = abs_path.rstrip("/").rsplit("/", 1)[-1]
+        matches = [p for p in (*self.frames, *self._pending) if p.rsplit("/", 1)[-1] == leaf]
+        if len(matches) == 1 and matches[0] != abs_path:
+            return self.frame(matches[0], el, depth + 1)
         known = sorted(self.frames) + sorted(self._pending)
         self.fail(f"refers to frame {abs_path!r}, which the model does not have "
                   f"(known frames include {', '.join(known[:6])}, ...)", el)
@@ -245,16 +253,17 @@ class _Reader:
                 if len(kids) != 1:
                     self.fail("MultiplierFunction needs exactly one inner <function>", owner)
                 return fn.Multiplier(self.number(el, "scale", 1.0), self.function(kids[0], owner))
-            if tag in fn.KNOT_FUNCTION_TYPES:
+            if tag in fn.KNOT_FUNCTION_TYPES or tag in RENAMED_FUNCTIONS:
                 x = self.floats(el, "x", None)
                 y = self.floats(el, "y", len(x))
-                return fn.knot_function(tag, tuple(map(float, x)), tuple(map(float, y)))
+                kind = RENAMED_FUNCTIONS.get(tag, tag)
+                return fn.knot_function(kind, tuple(map(float, x)), tuple(map(float, y)))
         except (ValueError, KeyError) as exc:
             if isinstance(exc, OsimImportError):
                 raise
             self.fail(f"bad <{tag}>: {exc}", owner)
         supported = ["Constant", "LinearFunction", "PolynomialFunction", "MultiplierFunction",
-                     *fn.KNOT_FUNCTION_TYPES]
+                     *fn.KNOT_FUNCTION_TYPES, *RENAMED_FUNCTIONS]
         self.fail(f"function type <{tag}> is not supported (supported: {', '.join(supported)})",
                   owner, UnsupportedElementError)
         raise AssertionError
@@ -549,8 +558,7 @@ class _Reader:
         ref = p.findtext("socket_parent_frame")
         if not ref:
             self.fail("path point without <socket_parent_frame>", p)
-        body, t = self.frame(self.join(owner + "/" + p.get("name", ""), "../" + ref)
-                             if not ref.startswith("/") else ref, p)
+        body, t = self.frame(self.join(f"{owner}/{p.get('name', '')}", ref), p)
         loc = self.floats(p, "location", 3, [0, 0, 0])
         point = PathPoint(p.get("name", ""), "fixed", body, (t @ np.r_[loc, 1.0])[:3])
 
