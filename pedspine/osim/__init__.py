@@ -31,6 +31,34 @@ class ImportResult:
         return report_text(self.report)
 
 
+def _write_all_or_nothing(out_dir: Path, files: dict[str, str]) -> None:
+    """Write every file or, on any failure, leave ``out_dir`` exactly as it was."""
+    created = not out_dir.exists()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=".pedspine-import-", dir=out_dir))
+    moved: list[str] = []
+    try:
+        for fname, text in files.items():
+            (tmp / fname).write_text(text, encoding="utf-8")
+        backup = tmp / "previous"
+        backup.mkdir()
+        for fname in files:
+            if (out_dir / fname).exists():
+                os.replace(out_dir / fname, backup / fname)
+            moved.append(fname)
+            os.replace(tmp / fname, out_dir / fname)
+    except BaseException:
+        for fname in reversed(moved):  # roll back: drop new files, restore previous ones
+            (out_dir / fname).unlink(missing_ok=True)
+            if (tmp / "previous" / fname).exists():
+                os.replace(tmp / "previous" / fname, out_dir / fname)
+        shutil.rmtree(tmp, ignore_errors=True)
+        if created:
+            shutil.rmtree(out_dir, ignore_errors=True)
+        raise
+    shutil.rmtree(tmp, ignore_errors=True)
+
+
 def import_osim(model_path: str | Path, out_dir: str | Path, *, name: str | None = None
                 ) -> ImportResult:
     """Import an OpenSim model into ``out_dir`` as ``NAME.urdf``, ``NAME.sidecar.json``,
@@ -53,14 +81,6 @@ def import_osim(model_path: str | Path, out_dir: str | Path, *, name: str | None
         f"{stem}.import_report.json": dumps(conv.report),
         f"{stem}.import_report.txt": report_text(conv.report),
     }
-    out_dir.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=".pedspine-import-", dir=out_dir))
-    try:
-        for fname, text in files.items():
-            (tmp / fname).write_text(text, encoding="utf-8")
-        for fname in files:
-            os.replace(tmp / fname, out_dir / fname)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+    _write_all_or_nothing(out_dir, files)
     paths = [out_dir / f for f in files]
     return ImportResult(*paths, report=conv.report)
