@@ -25,6 +25,18 @@ def rotation_about_axis(axis: np.ndarray, angle_rad: float) -> np.ndarray:
     )
 
 
+def rotations_about_axis(axis: np.ndarray, angles_rad: np.ndarray) -> np.ndarray:
+    """(n, 3, 3) rotations by each of ``angles_rad`` about the unit ``axis`` (vectorised)."""
+    x, y, z = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    c, s = np.cos(angles_rad), np.sin(angles_rad)
+    v = 1.0 - c
+    return np.stack([
+        np.stack([c + x * x * v, x * y * v - z * s, x * z * v + y * s], axis=-1),
+        np.stack([y * x * v + z * s, c + y * y * v, y * z * v - x * s], axis=-1),
+        np.stack([z * x * v - y * s, z * y * v + x * s, c + z * z * v], axis=-1),
+    ], axis=-2)
+
+
 def body_fixed_xyz(angles_rad: np.ndarray) -> np.ndarray:
     """3x3 rotation of a body-fixed X-Y-Z sequence (OpenSim's frame ``orientation``)."""
     a, b, c = angles_rad

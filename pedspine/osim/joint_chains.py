@@ -143,12 +143,13 @@ def step_transform(step: Step, value: float) -> np.ndarray:
     return spatial.transform(translation=step.axis * value)
 
 
-def motion_transform(axes: list[TransformAxis], values: list[float]) -> np.ndarray:
-    """X_FM of a joint given the value of each of its axes (translations first)."""
-    t = np.eye(4)
-    for ax, v in zip(axes, values, strict=True):
-        t = t @ (spatial.transform(translation=ax.axis * v) if ax.kind == "translation"
-                 else spatial.transform(rotation=spatial.rotation_about_axis(ax.axis, v)))
+def _batched(kind: str, axis: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """(n, 4, 4) transforms of one axis at n values (rad or m)."""
+    t = np.broadcast_to(np.eye(4), (len(values), 4, 4)).copy()
+    if kind == "rotation":
+        t[:, :3, :3] = spatial.rotations_about_axis(axis, values)
+    else:
+        t[:, :3, 3] = np.outer(values, axis)
     return t
 
 
@@ -158,7 +159,8 @@ def measure_joint_error(
     """Worst-case (position m, orientation rad) error of X_FM over the joint's coordinate ranges.
 
     Samples seeded random values of the independent coordinates the joint depends on, plus the
-    corners of their ranges, and compares OpenSim's exact motion with the chain's.
+    corners of their ranges and the defaults, and compares OpenSim's exact motion
+    ``Trans(sum t_i a_i) Rot(a_1, r_1) Rot(a_2, r_2) Rot(a_3, r_3)`` with the chain's.
     """
     axes = joint.translations + joint.rotations
     inds = sorted({s.coordinate for s in steps if s.coordinate is not None}
@@ -168,30 +170,30 @@ def measure_joint_error(
     rng = np.random.default_rng(seed)
     lo = np.array([coordinates[c].range_si[0] for c in inds])
     hi = np.array([coordinates[c].range_si[1] for c in inds])
-    samples = [lo + (hi - lo) * rng.random(len(inds)) for _ in range(n_samples)]
-    samples += [lo, hi, np.array([coordinates[c].default_si for c in inds])]
-    worst_p, worst_r = 0.0, 0.0
-    for sample in samples:
-        qi = dict(zip(inds, sample, strict=True))
-        exact_values = []
-        for ax in axes:
-            if ax.coordinate is None:
-                exact_values.append(float(ax.function.value(0.0)))
-                continue
+    default = np.array([coordinates[c].default_si for c in inds])
+    samples = np.vstack([lo + (hi - lo) * rng.random((n_samples, len(inds))), lo, hi, default])
+    qi = {c: samples[:, k] for k, c in enumerate(inds)}
+    n = len(samples)
+    exact = np.broadcast_to(np.eye(4), (n, 4, 4))
+    for ax in axes:
+        if ax.coordinate is None:
+            qd = np.zeros(n)
+        else:
             ind, a, b = independent_of(ax.coordinate, couplers)
             direct = coordinates[ax.coordinate]
             if direct.locked:
-                qd = direct.default_si
+                qd = np.full(n, direct.default_si)
             elif coordinates[ind].locked:
-                qd = a * coordinates[ind].default_si + b
+                qd = np.full(n, a * coordinates[ind].default_si + b)
             else:
                 qd = a * qi[ind] + b
-            exact_values.append(float(ax.function.value(qd)))
-        exact = motion_transform(axes, exact_values)
-        chain = np.eye(4)
-        for s in steps:
-            v = s.offset if s.coordinate is None else s.multiplier * qi[s.coordinate] + s.offset
-            chain = chain @ step_transform(s, v)
-        worst_p = max(worst_p, float(np.linalg.norm(exact[:3, 3] - chain[:3, 3])))
-        worst_r = max(worst_r, spatial.rotation_angle_rad(exact[:3, :3].T @ chain[:3, :3]))
-    return worst_p, worst_r
+        exact = exact @ _batched(ax.kind, ax.axis, np.asarray(ax.function.value(qd)) + 0 * qd)
+    chain = np.broadcast_to(np.eye(4), (n, 4, 4))
+    for s in steps:
+        v = (np.full(n, s.offset) if s.coordinate is None
+             else s.multiplier * qi[s.coordinate] + s.offset)
+        chain = chain @ _batched(s.kind, s.axis, v)
+    pos = float(np.max(np.linalg.norm(exact[:, :3, 3] - chain[:, :3, 3], axis=1)))
+    rel = np.swapaxes(exact[:, :3, :3], 1, 2) @ chain[:, :3, :3]
+    rot = max(spatial.rotation_angle_rad(r) for r in rel)
+    return pos, rot
