@@ -8,7 +8,7 @@ geometry (:mod:`pedspine.muscle_paths`).
 
 __version__ = "0.1.0"
 
-from .exceptions import (  # noqa: E402
+from .exceptions import (
     InvalidValueError,
     ModelMismatchError,
     OsimImportError,

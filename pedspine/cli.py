@@ -23,8 +23,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("import-osim", help="import an OpenSim 4.x model as URDF + sidecar")
     p.add_argument("model", help="the .osim file")
     p.add_argument("--out", required=True, help="output folder (created if missing)")
-    p.add_argument("--name", default=None, help="base name of the output files (default: the "
-                   "model file's stem)")
+    p.add_argument(
+        "--name",
+        default=None,
+        help="base name of the output files (default: the model file's stem)",
+    )
     p.set_defaults(func=_import_osim)
     return parser
 

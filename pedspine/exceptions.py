@@ -51,7 +51,11 @@ class UnknownNameError(PedspineError, KeyError):
         self.kind = kind
         self.name = name
         self.suggestions = difflib.get_close_matches(name, known, n=3, cutoff=0.6)
-        hint = f"; did you mean {', '.join(repr(s) for s in self.suggestions)}?" if self.suggestions else ""
+        hint = (
+            f"; did you mean {', '.join(repr(s) for s in self.suggestions)}?"
+            if self.suggestions
+            else ""
+        )
         msg = f"unknown {kind} {name!r}{hint} ({len(known)} {kind}s known)"
         super().__init__(msg)
 

@@ -1,10 +1,11 @@
 """Scalar functions of one coordinate, with OpenSim's semantics.
 
 OpenSim describes joint axes, coupled coordinates and moving path points with functions of a
-coordinate (``Constant``, ``LinearFunction``, ``SimmSpline``, ``PiecewiseLinearFunction``,, ``PolynomialFunction``, ``MultiplierFunction``). This module
-evaluates them exactly as OpenSim 4.6 does (proven in ``tests/test_functions.py`` against the
-``opensim`` wheel), including linear extrapolation outside the spline knots, and stores them
-in the sidecar as plain dictionaries.
+coordinate (``Constant``, ``LinearFunction``, ``SimmSpline``, ``PiecewiseLinearFunction``,
+``PolynomialFunction``, ``MultiplierFunction``). This module evaluates them exactly as
+OpenSim 4.6 does (proven in ``tests/test_functions.py`` against the ``opensim`` wheel),
+including linear extrapolation outside the spline knots, and stores them in the sidecar as
+plain dictionaries.
 
 Input and output are in the coordinate's SI unit (rad or m) and in the target's SI unit.
 """

@@ -57,18 +57,21 @@ class Model:
             if not m.existJointName(c.pinocchio.name):
                 raise ModelMismatchError(
                     f"{self.sidecar_path}: coordinate {c.name!r} is held by joint "
-                    f"{c.pinocchio.name!r}, which {self.urdf_path} does not have")
+                    f"{c.pinocchio.name!r}, which {self.urdf_path} does not have"
+                )
             joint = m.joints[m.getJointId(c.pinocchio.name)]
             if joint.nq != 1 or joint.idx_q < 0:
                 raise ModelMismatchError(
                     f"joint {c.pinocchio.name!r} of coordinate {c.name!r} is not an independent "
                     f"one-dof joint in Pinocchio (nq={joint.nq}); was the URDF loaded with "
-                    "mimic=True and in Pinocchio's parse order?")
+                    "mimic=True and in Pinocchio's parse order?"
+                )
             self._q_index[c.name] = joint.idx_q
         if len(set(self._q_index.values())) != len(self._q_index) or len(self._q_index) != m.nq:
             raise ModelMismatchError(
                 f"the sidecar's {len(self._q_index)} independent coordinates do not match "
-                f"Pinocchio's nq={m.nq}")
+                f"Pinocchio's nq={m.nq}"
+            )
         self._body_frame = {}
         for b in (self.sidecar.ground_link, *self.sidecar.bodies):
             if not m.existFrame(b, pin.FrameType.BODY):
@@ -120,8 +123,9 @@ class Model:
             raise UnknownNameError("body", body, self._body_frame) from None
 
     # -- configurations ---------------------------------------------------------------------
-    def configuration(self, values_si: Mapping[str, float] | None = None, *,
-                      clamp: bool = False) -> np.ndarray:
+    def configuration(
+        self, values_si: Mapping[str, float] | None = None, *, clamp: bool = False
+    ) -> np.ndarray:
         """Pinocchio q from coordinate values in SI (rad, m); others take their defaults.
 
         Raises:
@@ -136,15 +140,22 @@ class Model:
             if not math.isfinite(value):
                 raise InvalidValueError(f"coordinate {name!r}", value, "a finite number (SI)")
             if c.pinocchio is None:
-                why = "locked" if c.locked else "coupled to " + repr(c.coupling[0] if c.coupling
-                                                                     else "?")
-                raise InvalidValueError(f"coordinate {name!r}", value,
-                                        f"no value: it is {why}; set its independent coordinate")
+                why = (
+                    "locked"
+                    if c.locked
+                    else "coupled to " + repr(c.coupling[0] if c.coupling else "?")
+                )
+                raise InvalidValueError(
+                    f"coordinate {name!r}",
+                    value,
+                    f"no value: it is {why}; set its independent coordinate",
+                )
             lo, hi = c.range_si
             if not lo - 1e-12 <= value <= hi + 1e-12:
                 if not clamp:
-                    raise InvalidValueError(f"coordinate {name!r}", value,
-                                            f"a value within its range [{lo}, {hi}] (SI)")
+                    raise InvalidValueError(
+                        f"coordinate {name!r}", value, f"a value within its range [{lo}, {hi}] (SI)"
+                    )
                 values_si[name] = min(max(value, lo), hi)
         for name, i in self._q_index.items():
             c = self.coordinates[name]
@@ -177,8 +188,10 @@ class Model:
 
         With q_pin = multiplier * q, the force conjugate to q is multiplier * tau_pin.
         """
-        return {n: float(self.coordinates[n].pinocchio.multiplier * tau_pin[i])  # type: ignore
-                for n, i in self._q_index.items()}
+        return {
+            n: float(self.coordinates[n].pinocchio.multiplier * tau_pin[i])  # type: ignore
+            for n, i in self._q_index.items()
+        }
 
     # -- kinematics -------------------------------------------------------------------------
     def body_placements(self, q: np.ndarray, data=None) -> dict[str, np.ndarray]:

@@ -29,23 +29,29 @@ def location_in_link(point: PathPointSpec, coordinate_values_si: Mapping[str, fl
     """Location (m) of a path point in its link frame at these coordinate values."""
     if point.kind != "moving":
         return point.location_m  # type: ignore[return-value]
-    xyz = np.array([float(f.value(coordinate_values_si[c]))
-                    for f, c in zip(point.functions, point.coordinates, strict=True)])  # type: ignore[arg-type]
+    xyz = np.array(
+        [
+            float(f.value(coordinate_values_si[c]))
+            for f, c in zip(point.functions, point.coordinates, strict=True)
+        ]
+    )  # type: ignore[arg-type]
     if point.frame_rotation is not None:
         xyz = point.frame_rotation @ xyz + point.frame_translation_m
     return xyz
 
 
-def path_points_in_ground(model: Model, data, muscle: MuscleSpec,
-                          coordinate_values_si: Mapping[str, float]) -> np.ndarray:
+def path_points_in_ground(
+    model: Model, data, muscle: MuscleSpec, coordinate_values_si: Mapping[str, float]
+) -> np.ndarray:
     """(k, 3) active path points in the ground frame; ``data`` must hold frame placements."""
     pts = []
     for p in muscle.path:
         if not is_active(p, coordinate_values_si):
             continue
         placement = data.oMf[model.body_frame_id(p.link)]
-        pts.append(placement.rotation @ location_in_link(p, coordinate_values_si)
-                   + placement.translation)
+        pts.append(
+            placement.rotation @ location_in_link(p, coordinate_values_si) + placement.translation
+        )
     return np.array(pts)
 
 
@@ -60,5 +66,7 @@ def path_lengths_m(model: Model, q: np.ndarray) -> dict[str, float]:
     data = model.pin_model.createData()
     pin.framesForwardKinematics(model.pin_model, data, np.asarray(q, dtype=float))
     values = model.coordinate_values(q)
-    return {m.name: path_length_m(path_points_in_ground(model, data, m, values))
-            for m in model.sidecar.muscles}
+    return {
+        m.name: path_length_m(path_points_in_ground(model, data, m, values))
+        for m in model.sidecar.muscles
+    }

@@ -11,7 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
-INSTALL_HINT = "OpenSim is needed for this cross-check: pip install 'pedspine[opensim]' (opensim==4.6)"
+INSTALL_HINT = (
+    "OpenSim is needed for this cross-check: pip install 'pedspine[opensim]' (opensim==4.6)"
+)
 
 
 def import_opensim():
@@ -38,7 +40,9 @@ class OpenSimPeer:
         self.state = self.model.initSystem()
         cs = self.model.getCoordinateSet()
         self.coordinates = {cs.get(i).getName(): cs.get(i) for i in range(cs.getSize())}
-        self.mobility_index = {name: self._mobility_index(c) for name, c in self.coordinates.items()}
+        self.mobility_index = {
+            name: self._mobility_index(c) for name, c in self.coordinates.items()
+        }
 
     def _mobility_index(self, coordinate) -> int:
         """Index of a coordinate's generalised speed in the state (found by setting it)."""

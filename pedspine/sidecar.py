@@ -109,11 +109,16 @@ def validate(doc: dict[str, Any], path: str = "") -> None:
     import jsonschema
 
     if doc.get("format") != FORMAT_NAME:
-        raise SidecarError(f"not a pedspine sidecar (format {doc.get('format')!r}, expected "
-                           f"{FORMAT_NAME!r})", path=path)
+        raise SidecarError(
+            f"not a pedspine sidecar (format {doc.get('format')!r}, expected {FORMAT_NAME!r})",
+            path=path,
+        )
     if doc.get("format_version") != FORMAT_VERSION:
-        raise SidecarError(f"format_version {doc.get('format_version')!r} is not supported "
-                           f"(this pedspine reads version {FORMAT_VERSION})", path=path)
+        raise SidecarError(
+            f"format_version {doc.get('format_version')!r} is not supported "
+            f"(this pedspine reads version {FORMAT_VERSION})",
+            path=path,
+        )
     validator = jsonschema.Draft202012Validator(schema())
     errors = sorted(validator.iter_errors(doc), key=lambda e: list(e.absolute_path))
     if errors:
@@ -127,13 +132,20 @@ def _point(rec: dict[str, Any]) -> PathPointSpec:
         rot = rec.get("frame_rotation")
         tr = rec.get("frame_translation_m")
         return PathPointSpec(
-            rec["name"], kind, rec["link"], None, coordinates=tuple(rec["coordinates"]),
+            rec["name"],
+            kind,
+            rec["link"],
+            None,
+            coordinates=tuple(rec["coordinates"]),
             functions=tuple(fn.function_from_dict(f) for f in rec["functions"]),
             frame_rotation=None if rot is None else np.array(rot, dtype=float),
             frame_translation_m=None if tr is None else np.array(tr, dtype=float),
         )
     return PathPointSpec(
-        rec["name"], kind, rec["link"], np.array(rec["location_m"], dtype=float),
+        rec["name"],
+        kind,
+        rec["link"],
+        np.array(rec["location_m"], dtype=float),
         coordinate=rec.get("coordinate"),
         active_range_si=tuple(rec["active_range_si"]) if kind == "conditional" else None,
     )
@@ -146,48 +158,79 @@ def from_dict(doc: dict[str, Any], path: str = "") -> Sidecar:
     names = set()
     for i, c in enumerate(doc["coordinates"]):
         if c["name"] in names:
-            raise SidecarError(f"coordinate {c['name']!r} appears twice", path=path,
-                               location=f"coordinates/{i}")
+            raise SidecarError(
+                f"coordinate {c['name']!r} appears twice", path=path, location=f"coordinates/{i}"
+            )
         names.add(c["name"])
         to_si = math.pi / 180.0 if c["unit"] == "deg" else 1.0
         cp = c["coupling"]
         pin = c["pinocchio"]
-        coords.append(CoordinateSpec(
-            name=c["name"], joint=c["joint"], motion=c["motion"], unit=c["unit"],
-            range_si=(c["range"][0] * to_si, c["range"][1] * to_si),
-            default_si=c["default"] * to_si, locked=c["locked"], clamped=c["clamped"],
-            coupling=None if cp is None else (cp["independent"], cp["multiplier"], cp["offset"]),
-            urdf_joints=tuple(JointLink(j["name"], j["multiplier"], j["offset"],
-                                        j["approximated"]) for j in c["urdf_joints"]),
-            pinocchio=None if pin is None else JointLink(pin["joint"], pin["multiplier"],
-                                                         pin["offset"]),
-        ))
+        coords.append(
+            CoordinateSpec(
+                name=c["name"],
+                joint=c["joint"],
+                motion=c["motion"],
+                unit=c["unit"],
+                range_si=(c["range"][0] * to_si, c["range"][1] * to_si),
+                default_si=c["default"] * to_si,
+                locked=c["locked"],
+                clamped=c["clamped"],
+                coupling=None
+                if cp is None
+                else (cp["independent"], cp["multiplier"], cp["offset"]),
+                urdf_joints=tuple(
+                    JointLink(j["name"], j["multiplier"], j["offset"], j["approximated"])
+                    for j in c["urdf_joints"]
+                ),
+                pinocchio=None
+                if pin is None
+                else JointLink(pin["joint"], pin["multiplier"], pin["offset"]),
+            )
+        )
     for i, c in enumerate(coords):
         if c.coupling is not None and c.coupling[0] not in names:
-            raise SidecarError(f"coupling names unknown coordinate {c.coupling[0]!r}", path=path,
-                               location=f"coordinates/{i}/coupling")
+            raise SidecarError(
+                f"coupling names unknown coordinate {c.coupling[0]!r}",
+                path=path,
+                location=f"coordinates/{i}/coupling",
+            )
     muscles = []
     for m in doc["muscles"]:
-        muscles.append(MuscleSpec(
-            name=m["name"], type=m["type"], group=m["group"], groups=tuple(m["groups"]),
-            side=m["side"], max_isometric_force_N=m["max_isometric_force_N"],
-            optimal_fiber_length_m=m["optimal_fiber_length_m"],
-            tendon_slack_length_m=m["tendon_slack_length_m"],
-            pennation_angle_at_optimal_rad=m["pennation_angle_at_optimal_rad"],
-            properties=dict(m["properties"]), uses_wrapping=m["uses_wrapping"],
-            wrap_objects=tuple(m["wrap_objects"]), path=tuple(_point(p) for p in m["path"]),
-        ))
+        muscles.append(
+            MuscleSpec(
+                name=m["name"],
+                type=m["type"],
+                group=m["group"],
+                groups=tuple(m["groups"]),
+                side=m["side"],
+                max_isometric_force_N=m["max_isometric_force_N"],
+                optimal_fiber_length_m=m["optimal_fiber_length_m"],
+                tendon_slack_length_m=m["tendon_slack_length_m"],
+                pennation_angle_at_optimal_rad=m["pennation_angle_at_optimal_rad"],
+                properties=dict(m["properties"]),
+                uses_wrapping=m["uses_wrapping"],
+                wrap_objects=tuple(m["wrap_objects"]),
+                path=tuple(_point(p) for p in m["path"]),
+            )
+        )
     for i, m in enumerate(muscles):
         for j, p in enumerate(m.path):
             for c in (p.coordinate, *(p.coordinates or ())):
                 if c is not None and c not in names:
-                    raise SidecarError(f"path point uses unknown coordinate {c!r}", path=path,
-                                       location=f"muscles/{i}/path/{j}")
+                    raise SidecarError(
+                        f"path point uses unknown coordinate {c!r}",
+                        path=path,
+                        location=f"muscles/{i}/path/{j}",
+                    )
     return Sidecar(
-        model=doc["model"], urdf=doc["urdf"], source=dict(doc["source"]),
+        model=doc["model"],
+        urdf=doc["urdf"],
+        source=dict(doc["source"]),
         gravity_m_per_s2=np.array(doc["gravity_m_per_s2"], dtype=float),
-        ground_link=doc["ground_link"], bodies=tuple(doc["bodies"]),
-        coordinates=tuple(coords), muscles=tuple(muscles),
+        ground_link=doc["ground_link"],
+        bodies=tuple(doc["bodies"]),
+        coordinates=tuple(coords),
+        muscles=tuple(muscles),
     )
 
 

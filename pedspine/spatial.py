@@ -30,11 +30,14 @@ def rotations_about_axis(axis: np.ndarray, angles_rad: np.ndarray) -> np.ndarray
     x, y, z = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
     c, s = np.cos(angles_rad), np.sin(angles_rad)
     v = 1.0 - c
-    return np.stack([
-        np.stack([c + x * x * v, x * y * v - z * s, x * z * v + y * s], axis=-1),
-        np.stack([y * x * v + z * s, c + y * y * v, y * z * v - x * s], axis=-1),
-        np.stack([z * x * v - y * s, z * y * v + x * s, c + z * z * v], axis=-1),
-    ], axis=-2)
+    return np.stack(
+        [
+            np.stack([c + x * x * v, x * y * v - z * s, x * z * v + y * s], axis=-1),
+            np.stack([y * x * v + z * s, c + y * y * v, y * z * v - x * s], axis=-1),
+            np.stack([z * x * v - y * s, z * y * v + x * s, c + z * z * v], axis=-1),
+        ],
+        axis=-2,
+    )
 
 
 def body_fixed_xyz(angles_rad: np.ndarray) -> np.ndarray:
@@ -47,7 +50,9 @@ def body_fixed_xyz(angles_rad: np.ndarray) -> np.ndarray:
     )
 
 
-def transform(rotation: np.ndarray | None = None, translation: np.ndarray | None = None) -> np.ndarray:
+def transform(
+    rotation: np.ndarray | None = None, translation: np.ndarray | None = None
+) -> np.ndarray:
     """4x4 homogeneous transform from a 3x3 rotation and a 3-vector translation."""
     t = np.eye(4)
     if rotation is not None:

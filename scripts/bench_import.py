@@ -58,15 +58,19 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {args.model} not found (give --model PATH)", file=sys.stderr)
         return 2
     ours = statistics.median(time_import(args.model, args.repeat))
-    print(f"pedspine import of {args.model.name}: median {ours:.3f} s over {args.repeat} runs "
-          f"(target < {TARGET_S:.0f} s: {'met' if ours < TARGET_S else 'NOT met'})")
+    print(
+        f"pedspine import of {args.model.name}: median {ours:.3f} s over {args.repeat} runs "
+        f"(target < {TARGET_S:.0f} s: {'met' if ours < TARGET_S else 'NOT met'})"
+    )
     peer = time_opensim_load(args.model, args.repeat)
     if peer is None:
         print("OpenSim peer not measured: the opensim wheel is not installed")
     else:
         theirs = statistics.median(peer)
-        print(f"OpenSim 4.6 Model() + initSystem() of the same file: median {theirs:.3f} s; "
-              f"ratio pedspine/OpenSim = {ours / theirs:.2f}")
+        print(
+            f"OpenSim 4.6 Model() + initSystem() of the same file: median {theirs:.3f} s; "
+            f"ratio pedspine/OpenSim = {ours / theirs:.2f}"
+        )
     return 0
 
 

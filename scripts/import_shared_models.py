@@ -43,8 +43,10 @@ def summarise(sidecar: Path) -> str:
     from pedspine.model import Model
 
     model = Model.load(sidecar)
-    return (f"{sidecar.parent.name}: Pinocchio nq={model.pin_model.nq}, "
-            f"{len(model.sidecar.muscles)} muscles, mass {model.total_mass_kg():.3f} kg")
+    return (
+        f"{sidecar.parent.name}: Pinocchio nq={model.pin_model.nq}, "
+        f"{len(model.sidecar.muscles)} muscles, mass {model.total_mass_kg():.3f} kg"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -54,8 +56,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     missing = [n for n in SOURCES if not (args.shared / f"{n}.osim").is_file()]
     if missing:
-        print(f"error: source models {missing} not found in {args.shared} (give --shared DIR)",
-              file=sys.stderr)
+        print(
+            f"error: source models {missing} not found in {args.shared} (give --shared DIR)",
+            file=sys.stderr,
+        )
         return 2
     sidecars = import_all(args.shared, args.out)
     print("\nloaded in Pinocchio:")

@@ -39,8 +39,9 @@ def test_knot_functions_match_opensim(kind, n_knots):
         theirs.addPoint(a, b)
     xs = samples(x)
     value = np.array([theirs.calcValue(osim.Vector(1, float(t))) for t in xs])
-    slope = np.array([theirs.calcDerivative(osim.StdVectorInt([0]), osim.Vector(1, float(t)))
-                      for t in xs])
+    slope = np.array(
+        [theirs.calcDerivative(osim.StdVectorInt([0]), osim.Vector(1, float(t))) for t in xs]
+    )
     assert np.max(np.abs(ours.value(xs) - value)) < VALUE_TOL, f"{kind} n={n_knots}: values"
     assert np.max(np.abs(ours.derivative(xs) - slope)) < VALUE_TOL, f"{kind} n={n_knots}: slopes"
 

@@ -12,28 +12,63 @@ GOOD = synthetic_osim_text()
 
 CASES = {
     "not_xml": ("this is not XML <<<", OsimImportError, r"not an XML file", "", ""),
-    "not_opensim": ('<?xml version="1.0"?><robot name="r"><link name="a"/></robot>',
-                    OsimImportError, r"not an OpenSim model.*<robot>", "", ""),
-    "old_format": (GOOD.replace('Version="40000"', 'Version="20302"'), UnsupportedElementError,
-                   r"version '20302'", "OpenSimDocument", ""),
-    "unsupported_joint": (GOOD.replace('<PinJoint name="pin2">', '<EllipsoidJoint name="pin2">')
-                          .replace("</PinJoint></objects></JointSet>",
-                                   "</EllipsoidJoint></objects></JointSet>"),
-                          UnsupportedElementError, r"joint type <EllipsoidJoint>", "EllipsoidJoint",
-                          "pin2"),
-    "unsupported_function": (GOOD.replace('<Constant name="function"><value>0.2</value></Constant>',
-                                          '<StepFunction name="function"/>'),
-                             UnsupportedElementError, r"<StepFunction> is not supported",
-                             "CustomJoint", "custom"),
-    "unknown_body": (GOOD.replace("<socket_parent_frame>/bodyset/b4</socket_parent_frame>",
-                                  "<socket_parent_frame>/bodyset/nobody</socket_parent_frame>"),
-                     OsimImportError, r"frame '/bodyset/nobody'", "PathPoint", "via"),
-    "unknown_coupled_coordinate": (GOOD.replace("<dependent_coordinate_name>dep",
-                                                "<dependent_coordinate_name>nope"),
-                                   OsimImportError, r"coordinate 'nope'",
-                                   "CoordinateCouplerConstraint", "dep_con"),
-    "bad_number": (GOOD.replace("<mass>1.5</mass>", "<mass>heavy</mass>"), OsimImportError,
-                   r"not a list of numbers", "Body", "b3"),
+    "not_opensim": (
+        '<?xml version="1.0"?><robot name="r"><link name="a"/></robot>',
+        OsimImportError,
+        r"not an OpenSim model.*<robot>",
+        "",
+        "",
+    ),
+    "old_format": (
+        GOOD.replace('Version="40000"', 'Version="20302"'),
+        UnsupportedElementError,
+        r"version '20302'",
+        "OpenSimDocument",
+        "",
+    ),
+    "unsupported_joint": (
+        GOOD.replace('<PinJoint name="pin2">', '<EllipsoidJoint name="pin2">').replace(
+            "</PinJoint></objects></JointSet>", "</EllipsoidJoint></objects></JointSet>"
+        ),
+        UnsupportedElementError,
+        r"joint type <EllipsoidJoint>",
+        "EllipsoidJoint",
+        "pin2",
+    ),
+    "unsupported_function": (
+        GOOD.replace(
+            '<Constant name="function"><value>0.2</value></Constant>',
+            '<StepFunction name="function"/>',
+        ),
+        UnsupportedElementError,
+        r"<StepFunction> is not supported",
+        "CustomJoint",
+        "custom",
+    ),
+    "unknown_body": (
+        GOOD.replace(
+            "<socket_parent_frame>/bodyset/b4</socket_parent_frame>",
+            "<socket_parent_frame>/bodyset/nobody</socket_parent_frame>",
+        ),
+        OsimImportError,
+        r"frame '/bodyset/nobody'",
+        "PathPoint",
+        "via",
+    ),
+    "unknown_coupled_coordinate": (
+        GOOD.replace("<dependent_coordinate_name>dep", "<dependent_coordinate_name>nope"),
+        OsimImportError,
+        r"coordinate 'nope'",
+        "CoordinateCouplerConstraint",
+        "dep_con",
+    ),
+    "bad_number": (
+        GOOD.replace("<mass>1.5</mass>", "<mass>heavy</mass>"),
+        OsimImportError,
+        r"not a list of numbers",
+        "Body",
+        "b3",
+    ),
 }
 
 

@@ -23,8 +23,9 @@ def lumbar():
 
 def test_configuration_round_trips_coordinate_values(gait):
     rng = np.random.default_rng(5)
-    values = {c: float(rng.uniform(*gait.coordinates[c].range_si))
-              for c in gait.independent_coordinates}
+    values = {
+        c: float(rng.uniform(*gait.coordinates[c].range_si)) for c in gait.independent_coordinates
+    }
     back = gait.coordinate_values(gait.configuration(values))
     for c, v in values.items():
         assert back[c] == pytest.approx(v, abs=1e-12), c
@@ -64,7 +65,7 @@ def test_non_finite_values_are_rejected(gait, value):
 
 
 def test_out_of_range_is_an_error_unless_clamped(gait):
-    lo, hi = gait.coordinates["knee_angle_r"].range_si
+    hi = gait.coordinates["knee_angle_r"].range_si[1]
     with pytest.raises(InvalidValueError, match="within its range"):
         gait.configuration({"knee_angle_r": hi + 0.5})
     q = gait.configuration({"knee_angle_r": hi + 0.5}, clamp=True)

@@ -40,8 +40,12 @@ def random_poses(model: Model, seed: int = 2024, n: int = N_POSES) -> list[dict[
     rng = np.random.default_rng(seed)
     poses = []
     for _ in range(n):
-        poses.append({c: float(rng.uniform(*model.coordinates[c].range_si))
-                      for c in model.independent_coordinates})
+        poses.append(
+            {
+                c: float(rng.uniform(*model.coordinates[c].range_si))
+                for c in model.independent_coordinates
+            }
+        )
     return poses
 
 
@@ -62,8 +66,14 @@ class ApproximationBounds:
         for j in report["approximated_joints"]:
             child_frame = model.body_frame_id(j["child_body"])
             motion_frame = m.getFrameId(j["motion_frame_link"], pin.FrameType.BODY)
-            self.joints.append((m.frames[child_frame].parentJoint, motion_frame,
-                                j["max_position_error_m"], j["max_orientation_error_rad"]))
+            self.joints.append(
+                (
+                    m.frames[child_frame].parentJoint,
+                    motion_frame,
+                    j["max_position_error_m"],
+                    j["max_orientation_error_rad"],
+                )
+            )
         self.total_pos = sum(j[2] for j in self.joints)
         self.total_rot = sum(j[3] for j in self.joints)
 
@@ -173,11 +183,14 @@ def test_body_placements_match_opensim(name, linearised):
                 p_tol += bounds.point_bound(body, ours[body][:3, 3], data)
                 r_tol += bounds.orientation_bound(body)
             if p_err > p_tol or r_err > r_tol:
-                failures.append(f"pose {k} body {body}: position error {p_err:.3g} m (allowed "
-                                f"{p_tol:.3g}), orientation error {r_err:.3g} rad (allowed "
-                                f"{r_tol:.3g})")
+                failures.append(
+                    f"pose {k} body {body}: position error {p_err:.3g} m (allowed "
+                    f"{p_tol:.3g}), orientation error {r_err:.3g} rad (allowed "
+                    f"{r_tol:.3g})"
+                )
     assert not failures, f"{name} ({'linearised' if linearised else 'source'}): " + "; ".join(
-        failures[:5])
+        failures[:5]
+    )
 
 
 @pytest.mark.parametrize("name", ["gait2354_simbody", "cyclistFullBodyMuscle", "synthetic"])
@@ -197,24 +210,31 @@ def test_muscle_lengths_match_opensim(name, linearised):
             ours = path_length_m(pts)
             tol = LENGTH_TOL_M
             if not linearised:
-                active = [p for p in m.path if p.kind != "conditional"
-                          or p.active_range_si[0] <= values[p.coordinate] <= p.active_range_si[1]]
+                active = [
+                    p
+                    for p in m.path
+                    if p.kind != "conditional"
+                    or p.active_range_si[0] <= values[p.coordinate] <= p.active_range_si[1]
+                ]
                 b = [bounds.point_bound(p.link, x, data) for p, x in zip(active, pts, strict=True)]
                 tol += sum(b[i] + b[i + 1] for i in range(len(b) - 1))
             checked += 1
             if abs(ours - theirs[m.name]) > tol:
-                failures.append(f"pose {k} muscle {m.name}: {ours:.9f} m vs OpenSim "
-                                f"{theirs[m.name]:.9f} m (allowed {tol:.3g})")
+                failures.append(
+                    f"pose {k} muscle {m.name}: {ours:.9f} m vs OpenSim "
+                    f"{theirs[m.name]:.9f} m (allowed {tol:.3g})"
+                )
     assert checked > 0
     assert not failures, f"{name}: " + "; ".join(failures[:5])
 
 
 # In the synthetic model every coordinate is above an approximated joint: only its linearised
 # form can be compared coordinate by coordinate.
-@pytest.mark.parametrize(("name", "linearised"),
-                         [(n, False) for n in SOURCE_MODELS] + [(n, True) for n in MODELS],
-                         ids=[f"source-{n}" for n in SOURCE_MODELS]
-                         + [f"linearised-{n}" for n in MODELS])
+@pytest.mark.parametrize(
+    ("name", "linearised"),
+    [(n, False) for n in SOURCE_MODELS] + [(n, True) for n in MODELS],
+    ids=[f"source-{n}" for n in SOURCE_MODELS] + [f"linearised-{n}" for n in MODELS],
+)
 def test_gravity_inverse_dynamics_matches_opensim(name, linearised):
     import pinocchio as pin
 
@@ -225,8 +245,7 @@ def test_gravity_inverse_dynamics_matches_opensim(name, linearised):
     compared = 0
     for k, pose in enumerate(random_poses(model)):
         q, _, _ = pose_both(model, peer, pose)
-        tau = pin.rnea(model.pin_model, model.pin_model.createData(), q, np.zeros(nv),
-                       np.zeros(nv))
+        tau = pin.rnea(model.pin_model, model.pin_model.createData(), q, np.zeros(nv), np.zeros(nv))
         ours = model.coordinate_forces(tau)
         theirs_raw = peer.gravity_forces()
         # OpenSim reports each coupled coordinate separately: project onto the independent one
@@ -242,18 +261,25 @@ def test_gravity_inverse_dynamics_matches_opensim(name, linearised):
             compared += 1
             tol = FORCE_ABS_TOL + FORCE_REL_TOL * abs(theirs[c])
             if abs(ours[c] - theirs[c]) > tol:
-                failures.append(f"pose {k} coordinate {c}: {ours[c]:.9g} vs OpenSim "
-                                f"{theirs[c]:.9g} (allowed {tol:.3g})")
+                failures.append(
+                    f"pose {k} coordinate {c}: {ours[c]:.9g} vs OpenSim "
+                    f"{theirs[c]:.9g} (allowed {tol:.3g})"
+                )
     assert compared > 0, f"{name}: no coordinate compared"
     assert not failures, f"{name} ({'linearised' if linearised else 'source'}): " + "; ".join(
-        failures[:5])
+        failures[:5]
+    )
 
 
 def test_gait2354_knee_approximation_is_reported():
     """The Gait2354 knee translations are splines: the report must list them with a bound."""
     _, _, report = setup("gait2354_simbody")
     axes = {(a["joint"], a["axis"]) for a in report["approximations"]}
-    assert {("knee_r", "translation1"), ("knee_r", "translation2"),
-            ("knee_l", "translation1"), ("knee_l", "translation2")} <= axes
+    assert {
+        ("knee_r", "translation1"),
+        ("knee_r", "translation2"),
+        ("knee_l", "translation1"),
+        ("knee_l", "translation2"),
+    } <= axes
     for j in report["approximated_joints"]:
         assert 0 < j["max_position_error_m"] < 0.02, j

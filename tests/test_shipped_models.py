@@ -42,10 +42,21 @@ def test_pinocchio_parse_order_is_predicted(name):
 
     model = Model.shipped(name)
     root = ET.parse(model.urdf_path).getroot()
-    joints = [UrdfJoint(j.get("name"), j.get("type"), j.find("parent").get("link"),
-                        j.find("child").get("link"), np.eye(4)) for j in root.iter("joint")]
-    predicted = [n for n in parse_order("ground", joints)
-                 if root.find(f"joint[@name='{n}']").get("type") != "fixed"]
+    joints = [
+        UrdfJoint(
+            j.get("name"),
+            j.get("type"),
+            j.find("parent").get("link"),
+            j.find("child").get("link"),
+            np.eye(4),
+        )
+        for j in root.iter("joint")
+    ]
+    predicted = [
+        n
+        for n in parse_order("ground", joints)
+        if root.find(f"joint[@name='{n}']").get("type") != "fixed"
+    ]
     actual = [n for n in list(model.pin_model.names)[1:]]
     assert actual == predicted, f"{name}: Pinocchio visits joints in another order"
 
@@ -65,13 +76,18 @@ def test_shipped_files_are_what_the_importer_writes(name, tmp_path):
     shipped_urdf, shipped_sidecar = data.model_files(name)
     first = import_osim(osim, tmp_path / "a")
     second = import_osim(osim, tmp_path / "b")
-    for a, b in ((first.urdf_path, second.urdf_path), (first.sidecar_path, second.sidecar_path),
-                 (first.report_path, second.report_path)):
+    for a, b in (
+        (first.urdf_path, second.urdf_path),
+        (first.sidecar_path, second.sidecar_path),
+        (first.report_path, second.report_path),
+    ):
         assert a.read_bytes() == b.read_bytes(), f"{name}: two imports differ in {a.name}"
     assert first.urdf_path.read_bytes() == shipped_urdf.read_bytes(), (
-        f"{name}: urdf/ is stale; run scripts/import_shared_models.py")
+        f"{name}: urdf/ is stale; run scripts/import_shared_models.py"
+    )
     assert first.sidecar_path.read_bytes() == shipped_sidecar.read_bytes(), (
-        f"{name}: sidecar in urdf/ is stale; run scripts/import_shared_models.py")
+        f"{name}: sidecar in urdf/ is stale; run scripts/import_shared_models.py"
+    )
 
 
 @pytest.mark.parametrize("name", SOURCE_MODELS)
@@ -97,5 +113,7 @@ def test_cyclist_counts_match_its_description():
     assert sum(c.coupling is not None for c in side.coordinates) == 2
     types = [m.type for m in side.muscles]
     assert (types.count("Thelen2003Muscle"), types.count("Millard2012EquilibriumMuscle")) == (
-        422, 98)
+        422,
+        98,
+    )
     assert model.pin_model.nq == 171 - 54 - 2

@@ -59,8 +59,9 @@ def _write_all_or_nothing(out_dir: Path, files: dict[str, str]) -> None:
     shutil.rmtree(tmp, ignore_errors=True)
 
 
-def import_osim(model_path: str | Path, out_dir: str | Path, *, name: str | None = None
-                ) -> ImportResult:
+def import_osim(
+    model_path: str | Path, out_dir: str | Path, *, name: str | None = None
+) -> ImportResult:
     """Import an OpenSim model into ``out_dir`` as ``NAME.urdf``, ``NAME.sidecar.json``,
     ``NAME.import_report.json`` and ``NAME.import_report.txt`` (NAME: the model file's stem).
 

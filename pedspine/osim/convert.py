@@ -59,8 +59,12 @@ def _unit(motion: str) -> tuple[str, float]:
 
 
 def _point_record(p: PathPoint) -> dict[str, Any]:
-    rec: dict[str, Any] = {"name": p.name, "kind": p.kind, "link": p.body,
-                           "location_m": [float(v) for v in p.location_m]}
+    rec: dict[str, Any] = {
+        "name": p.name,
+        "kind": p.kind,
+        "link": p.body,
+        "location_m": [float(v) for v in p.location_m],
+    }
     if p.kind == "conditional":
         rec["coordinate"] = p.coordinate
         rec["active_range_si"] = list(p.range_si)  # type: ignore[arg-type]
@@ -92,11 +96,15 @@ def convert(model: OsimModel, urdf_name: str) -> Conversion:
         approximations += approx
         if approx:
             pos_err, rot_err = measure_joint_error(joint, steps, coords, couplers)
-            approximated_joints.append({
-                "joint": joint.name, "child_body": joint.child_body,
-                "coordinates": sorted({a.coordinate for a in approx}),
-                "max_position_error_m": pos_err, "max_orientation_error_rad": rot_err,
-            })
+            approximated_joints.append(
+                {
+                    "joint": joint.name,
+                    "child_body": joint.child_body,
+                    "coordinates": sorted({a.coordinate for a in approx}),
+                    "max_position_error_m": pos_err,
+                    "max_orientation_error_rad": rot_err,
+                }
+            )
         current, pending = joint.parent_body, joint.transform_parent_body_to_parent_frame
         n_moving = 0
         joint_record = approximated_joints[-1] if approx else {}
@@ -108,15 +116,30 @@ def convert(model: OsimModel, urdf_name: str) -> Conversion:
             lo, hi = sorted(s.multiplier * v + s.offset for v in c.range_si)
             link = f"{s.name}_link"
             links.append(UrdfLink(link))
-            ujoints.append(UrdfJoint(s.name, "revolute" if s.kind == "rotation" else "prismatic",
-                                     current, link, pending, s.axis, (lo, hi)))
+            ujoints.append(
+                UrdfJoint(
+                    s.name,
+                    "revolute" if s.kind == "rotation" else "prismatic",
+                    current,
+                    link,
+                    pending,
+                    s.axis,
+                    (lo, hi),
+                )
+            )
             moving.append(s)
             current, pending, n_moving = link, np.eye(4), n_moving + 1
         if joint_record:
             joint_record["motion_frame_link"] = current  # the frame M the errors refer to
-        ujoints.append(UrdfJoint(joint.name if n_moving == 0 else f"{joint.name}_child_offset",
-                                 "fixed", current, joint.child_body,
-                                 pending @ spatial.inverse(joint.transform_child_body_to_child_frame)))
+        ujoints.append(
+            UrdfJoint(
+                joint.name if n_moving == 0 else f"{joint.name}_child_offset",
+                "fixed",
+                current,
+                joint.child_body,
+                pending @ spatial.inverse(joint.transform_child_body_to_child_frame),
+            )
+        )
 
     # Pinocchio keeps one configuration variable per independent coordinate: the first of its
     # joints in parse order; every other joint of that coordinate mimics it.
@@ -141,72 +164,130 @@ def convert(model: OsimModel, urdf_name: str) -> Conversion:
             a, b = couplers[c.name].function.linear_coefficients()  # type: ignore[misc]
             coupling = {"independent": couplers[c.name].independent, "multiplier": a, "offset": b}
         joints_of = [
-            {"name": s.name, "multiplier": s.multiplier, "offset": s.offset,
-             "approximated": s.name in approximated_steps}
+            {
+                "name": s.name,
+                "multiplier": s.multiplier,
+                "offset": s.offset,
+                "approximated": s.name in approximated_steps,
+            }
             for s in by_coordinate.get(c.name, [])
         ]
         p = primary.get(c.name)
-        coordinate_records.append({
-            "name": c.name, "joint": c.joint, "motion": c.motion, "unit": unit,
-            "range": [c.range_si[0] * scale, c.range_si[1] * scale],
-            "default": c.default_si * scale, "locked": c.locked, "clamped": c.clamped,
-            "coupling": coupling, "urdf_joints": joints_of,
-            "pinocchio": None if p is None else {"joint": p.name, "multiplier": p.multiplier,
-                                                 "offset": p.offset},
-        })
+        coordinate_records.append(
+            {
+                "name": c.name,
+                "joint": c.joint,
+                "motion": c.motion,
+                "unit": unit,
+                "range": [c.range_si[0] * scale, c.range_si[1] * scale],
+                "default": c.default_si * scale,
+                "locked": c.locked,
+                "clamped": c.clamped,
+                "coupling": coupling,
+                "urdf_joints": joints_of,
+                "pinocchio": None
+                if p is None
+                else {"joint": p.name, "multiplier": p.multiplier, "offset": p.offset},
+            }
+        )
 
     muscles = []
     for m in model.muscles:
-        muscles.append({
-            "name": m.name, "type": m.type, "group": muscle_group(m.name), "groups": m.groups,
-            "side": muscle_side(m), "max_isometric_force_N": m.max_isometric_force_N,
-            "optimal_fiber_length_m": m.optimal_fiber_length_m,
-            "tendon_slack_length_m": m.tendon_slack_length_m,
-            "pennation_angle_at_optimal_rad": m.pennation_angle_at_optimal_rad,
-            "properties": m.properties, "uses_wrapping": bool(m.wrap_objects),
-            "wrap_objects": m.wrap_objects, "path": [_point_record(p) for p in m.path],
-        })
+        muscles.append(
+            {
+                "name": m.name,
+                "type": m.type,
+                "group": muscle_group(m.name),
+                "groups": m.groups,
+                "side": muscle_side(m),
+                "max_isometric_force_N": m.max_isometric_force_N,
+                "optimal_fiber_length_m": m.optimal_fiber_length_m,
+                "tendon_slack_length_m": m.tendon_slack_length_m,
+                "pennation_angle_at_optimal_rad": m.pennation_angle_at_optimal_rad,
+                "properties": m.properties,
+                "uses_wrapping": bool(m.wrap_objects),
+                "wrap_objects": m.wrap_objects,
+                "path": [_point_record(p) for p in m.path],
+            }
+        )
 
-    source = {"file": model.source_file, "sha256": model.source_sha256,
-              "opensim_document_version": model.version, "importer": f"pedspine {__version__}"}
-    sidecar = {
-        "format": FORMAT_NAME, "format_version": FORMAT_VERSION, "model": model.name,
-        "urdf": urdf_name, "source": source, "credits": model.credits,
-        "gravity_m_per_s2": [float(g) for g in model.gravity_m_per_s2], "ground_link": GROUND,
-        "bodies": list(model.bodies), "coordinates": coordinate_records, "muscles": muscles,
+    source = {
+        "file": model.source_file,
+        "sha256": model.source_sha256,
+        "opensim_document_version": model.version,
+        "importer": f"pedspine {__version__}",
     }
-    urdf = urdf_text(model.name, links, ujoints,
-                     f"Generated by pedspine {__version__} from {model.source_file} "
-                     f"(sha256 {model.source_sha256}); muscles and coordinates are in the sidecar.")
+    sidecar = {
+        "format": FORMAT_NAME,
+        "format_version": FORMAT_VERSION,
+        "model": model.name,
+        "urdf": urdf_name,
+        "source": source,
+        "credits": model.credits,
+        "gravity_m_per_s2": [float(g) for g in model.gravity_m_per_s2],
+        "ground_link": GROUND,
+        "bodies": list(model.bodies),
+        "coordinates": coordinate_records,
+        "muscles": muscles,
+    }
+    urdf = urdf_text(
+        model.name,
+        links,
+        ujoints,
+        f"Generated by pedspine {__version__} from {model.source_file} "
+        f"(sha256 {model.source_sha256}); muscles and coordinates are in the sidecar.",
+    )
 
     n_locked = sum(c.locked for c in coords.values())
     report = {
-        "model": model.name, "source": source,
+        "model": model.name,
+        "source": source,
         "counts": {
-            "bodies": len(model.bodies), "joints": len(model.joints),
-            "coordinates": len(coords), "locked_coordinates": n_locked,
+            "bodies": len(model.bodies),
+            "joints": len(model.joints),
+            "coordinates": len(coords),
+            "locked_coordinates": n_locked,
             "coupled_coordinates": len(couplers),
             "pinocchio_degrees_of_freedom": len(primary),
-            "urdf_joints": len(ujoints), "mimic_joints": sum(j.mimic is not None for j in ujoints),
+            "urdf_joints": len(ujoints),
+            "mimic_joints": sum(j.mimic is not None for j in ujoints),
             "muscles": len(model.muscles),
             "muscles_with_wrapping": sum(bool(m.wrap_objects) for m in model.muscles),
             "total_mass_kg": float(sum(b.mass_kg for b in model.bodies.values())),
         },
         "approximations": [
-            {"joint": a.joint, "axis": a.axis, "kind": a.kind, "coordinate": a.coordinate,
-             "axis_coordinate": a.axis_coordinate,
-             "axis_coordinate_line": list(a.axis_coordinate_line), "function": a.function, "range_si": list(a.range_si), "slope": a.slope,
-             "offset": a.offset, "max_value_error": a.max_value_error,
-             "max_value_error_unit": "rad" if a.kind == "rotation" else "m",
-             "max_derivative_error": a.max_derivative_error}
+            {
+                "joint": a.joint,
+                "axis": a.axis,
+                "kind": a.kind,
+                "coordinate": a.coordinate,
+                "axis_coordinate": a.axis_coordinate,
+                "axis_coordinate_line": list(a.axis_coordinate_line),
+                "function": a.function,
+                "range_si": list(a.range_si),
+                "slope": a.slope,
+                "offset": a.offset,
+                "max_value_error": a.max_value_error,
+                "max_value_error_unit": "rad" if a.kind == "rotation" else "m",
+                "max_derivative_error": a.max_derivative_error,
+            }
             for a in approximations
         ],
         "approximated_joints": approximated_joints,
-        "wrapping_muscles": [{"name": m.name, "wrap_objects": m.wrap_objects}
-                             for m in model.muscles if m.wrap_objects],
-        "not_imported": [{"type": t, "name": n, "reason": "not a muscle (actuators are not "
-                          "imported; pedspine adds its own reserves)"}
-                         for t, n in model.skipped_forces],
+        "wrapping_muscles": [
+            {"name": m.name, "wrap_objects": m.wrap_objects}
+            for m in model.muscles
+            if m.wrap_objects
+        ],
+        "not_imported": [
+            {
+                "type": t,
+                "name": n,
+                "reason": "not a muscle (actuators are not "
+                "imported; pedspine adds its own reserves)",
+            }
+            for t, n in model.skipped_forces
+        ],
         "notes": [
             "Locked coordinates are fixed joints at their default value.",
             "Coupled coordinates are URDF mimic joints of their independent coordinate.",
@@ -237,11 +318,14 @@ def report_text(report: dict[str, Any]) -> str:
             lines.append(
                 f"    {a['joint']}.{a['axis']}: {a['function']} of {a['coordinate']} -> line; "
                 f"max error {a['max_value_error']:.3g} {a['max_value_error_unit']}, slope error "
-                f"{a['max_derivative_error']:.3g}")
+                f"{a['max_derivative_error']:.3g}"
+            )
         for j in report["approximated_joints"]:
             lines.append(
                 f"    joint {j['joint']} (child {j['child_body']}): child frame within "
-                f"{j['max_position_error_m'] * 1000:.3g} mm, {j['max_orientation_error_rad']:.3g} rad")
+                f"{j['max_position_error_m'] * 1000:.3g} mm, "
+                f"{j['max_orientation_error_rad']:.3g} rad"
+            )
     else:
         lines.append("  no approximations: the URDF reproduces the OpenSim kinematics exactly")
     if report["wrapping_muscles"]:

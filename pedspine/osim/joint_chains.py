@@ -71,8 +71,9 @@ def independent_of(name: str, couplers: dict[str, Coupler]) -> tuple[str, float,
     return name, a, b
 
 
-def fit_affine(func: fn.Function, a: float, b: float, q_range: tuple[float, float],
-               q_anchor: float) -> tuple[float, float, float, float]:
+def fit_affine(
+    func: fn.Function, a: float, b: float, q_range: tuple[float, float], q_anchor: float
+) -> tuple[float, float, float, float]:
     """Straight line through g(q_anchor) with least-squares slope, g(q) = func(a q + b).
 
     Returns (slope, offset, max |g - line|, max |g' - slope|) over ``q_range``.
@@ -111,11 +112,21 @@ def axis_steps(
     if lin is not None:
         slope, offset = lin[0] * a, lin[0] * b + lin[1]
     else:
-        slope, offset, err, derr = fit_affine(ax.function, a, b, coord.range_si,
-                                              coord.default_si)
-        approx = Approximation(joint.name, ax.name, ax.kind, ind, ax.coordinate,
-                               ax.function.kind, coord.range_si, slope, offset,
-                               (slope / a, offset - slope * b / a), err, derr)
+        slope, offset, err, derr = fit_affine(ax.function, a, b, coord.range_si, coord.default_si)
+        approx = Approximation(
+            joint.name,
+            ax.name,
+            ax.kind,
+            ind,
+            ax.coordinate,
+            ax.function.kind,
+            coord.range_si,
+            slope,
+            offset,
+            (slope / a, offset - slope * b / a),
+            err,
+            derr,
+        )
     if slope == 0.0:
         return _with(fixed, offset=offset), approx
     return Step(name, ax.kind, ax.axis, ind, slope, offset, ax.coordinate), approx
@@ -163,9 +174,10 @@ def measure_joint_error(
     ``Trans(sum t_i a_i) Rot(a_1, r_1) Rot(a_2, r_2) Rot(a_3, r_3)`` with the chain's.
     """
     axes = joint.translations + joint.rotations
-    inds = sorted({s.coordinate for s in steps if s.coordinate is not None}
-                  | {independent_of(a.coordinate, couplers)[0] for a in axes
-                     if a.coordinate is not None})
+    inds = sorted(
+        {s.coordinate for s in steps if s.coordinate is not None}
+        | {independent_of(a.coordinate, couplers)[0] for a in axes if a.coordinate is not None}
+    )
     inds = [c for c in inds if not coordinates[c].locked]
     rng = np.random.default_rng(seed)
     lo = np.array([coordinates[c].range_si[0] for c in inds])
@@ -190,8 +202,11 @@ def measure_joint_error(
         exact = exact @ _batched(ax.kind, ax.axis, np.asarray(ax.function.value(qd)) + 0 * qd)
     chain = np.broadcast_to(np.eye(4), (n, 4, 4))
     for s in steps:
-        v = (np.full(n, s.offset) if s.coordinate is None
-             else s.multiplier * qi[s.coordinate] + s.offset)
+        v = (
+            np.full(n, s.offset)
+            if s.coordinate is None
+            else s.multiplier * qi[s.coordinate] + s.offset
+        )
         chain = chain @ _batched(s.kind, s.axis, v)
     pos = float(np.max(np.linalg.norm(exact[:, :3, 3] - chain[:, :3, 3], axis=1)))
     rel = np.swapaxes(exact[:, :3, :3], 1, 2) @ chain[:, :3, :3]

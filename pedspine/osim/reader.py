@@ -23,24 +23,46 @@ GROUND = "ground"
 
 #: Muscle classes the importer reads, and the type-specific properties kept for each.
 MUSCLE_TYPES: dict[str, tuple[str, ...]] = {
-    "Thelen2003Muscle": ("KshapeActive", "KshapePassive", "Af", "Flen", "FmaxMuscleStrain",
-                         "FmaxTendonStrain", "max_contraction_velocity", "damping"),
+    "Thelen2003Muscle": (
+        "KshapeActive",
+        "KshapePassive",
+        "Af",
+        "Flen",
+        "FmaxMuscleStrain",
+        "FmaxTendonStrain",
+        "max_contraction_velocity",
+        "damping",
+    ),
     "Millard2012EquilibriumMuscle": ("max_contraction_velocity", "fiber_damping"),
-    "DeGrooteFregly2016Muscle": ("active_force_width_scale", "max_contraction_velocity",
-                                 "passive_fiber_strain_at_one_norm_force",
-                                 "tendon_strain_at_one_norm_force", "fiber_damping"),
+    "DeGrooteFregly2016Muscle": (
+        "active_force_width_scale",
+        "max_contraction_velocity",
+        "passive_fiber_strain_at_one_norm_force",
+        "tendon_strain_at_one_norm_force",
+        "fiber_damping",
+    ),
 }
 #: Millard2012 ActiveForceLengthCurve parameters kept in the sidecar.
-MILLARD_ACTIVE_CURVE = ("min_norm_active_fiber_length", "transition_norm_fiber_length",
-                        "max_norm_active_fiber_length", "shallow_ascending_slope",
-                        "minimum_value")
+MILLARD_ACTIVE_CURVE = (
+    "min_norm_active_fiber_length",
+    "transition_norm_fiber_length",
+    "max_norm_active_fiber_length",
+    "shallow_ascending_slope",
+    "minimum_value",
+)
 
 #: Function types OpenSim 4.6 reads as another type: a <NaturalCubicSpline> element is
 #: deserialised as a SimmSpline (checked against OpenSim in tests/test_osim_vs_opensim.py).
 RENAMED_FUNCTIONS = {"NaturalCubicSpline": "SimmSpline"}
 
-SUPPORTED_JOINTS = ("CustomJoint", "PinJoint", "WeldJoint", "UniversalJoint", "BallJoint",
-                    "FreeJoint")
+SUPPORTED_JOINTS = (
+    "CustomJoint",
+    "PinJoint",
+    "WeldJoint",
+    "UniversalJoint",
+    "BallJoint",
+    "FreeJoint",
+)
 
 
 @dataclass
@@ -142,14 +164,20 @@ def _floats(text: str | None, n: int | None, *, path: str, element: str, name: s
     try:
         values = np.array([float(v) for v in (text or "").split()], dtype=float)
     except ValueError as exc:
-        raise OsimImportError(f"not a list of numbers: {text!r}", path=path, element=element,
-                              name=name) from exc
+        raise OsimImportError(
+            f"not a list of numbers: {text!r}", path=path, element=element, name=name
+        ) from exc
     if n is not None and len(values) != n:
-        raise OsimImportError(f"expected {n} numbers, found {len(values)}: {text!r}", path=path,
-                              element=element, name=name)
+        raise OsimImportError(
+            f"expected {n} numbers, found {len(values)}: {text!r}",
+            path=path,
+            element=element,
+            name=name,
+        )
     if not np.all(np.isfinite(values)):
-        raise OsimImportError(f"non-finite number in {text!r}", path=path, element=element,
-                              name=name)
+        raise OsimImportError(
+            f"non-finite number in {text!r}", path=path, element=element, name=name
+        )
     return values
 
 
@@ -232,8 +260,11 @@ class _Reader:
         if len(matches) == 1 and matches[0] != abs_path:
             return self.frame(matches[0], el, depth + 1)
         known = sorted(self.frames) + sorted(self._pending)
-        self.fail(f"refers to frame {abs_path!r}, which the model does not have "
-                  f"(known frames include {', '.join(known[:6])}, ...)", el)
+        self.fail(
+            f"refers to frame {abs_path!r}, which the model does not have "
+            f"(known frames include {', '.join(known[:6])}, ...)",
+            el,
+        )
         raise AssertionError  # unreachable
 
     # -- functions --------------------------------------------------------------------------
@@ -262,10 +293,19 @@ class _Reader:
             if isinstance(exc, OsimImportError):
                 raise
             self.fail(f"bad <{tag}>: {exc}", owner)
-        supported = ["Constant", "LinearFunction", "PolynomialFunction", "MultiplierFunction",
-                     *fn.KNOT_FUNCTION_TYPES, *RENAMED_FUNCTIONS]
-        self.fail(f"function type <{tag}> is not supported (supported: {', '.join(supported)})",
-                  owner, UnsupportedElementError)
+        supported = [
+            "Constant",
+            "LinearFunction",
+            "PolynomialFunction",
+            "MultiplierFunction",
+            *fn.KNOT_FUNCTION_TYPES,
+            *RENAMED_FUNCTIONS,
+        ]
+        self.fail(
+            f"function type <{tag}> is not supported (supported: {', '.join(supported)})",
+            owner,
+            UnsupportedElementError,
+        )
         raise AssertionError
 
     def only_function(self, el: ET.Element, skip: tuple[str, ...], owner: ET.Element):
@@ -283,13 +323,17 @@ class _Reader:
         if root.tag != "OpenSimDocument" or root.find("Model") is None:
             raise OsimImportError(
                 f"not an OpenSim model: root element is <{root.tag}>, expected "
-                "<OpenSimDocument> containing <Model>", path=self.path)
+                "<OpenSimDocument> containing <Model>",
+                path=self.path,
+            )
         version = root.get("Version", "")
         if not version.isdigit() or int(version) < 30000:
             raise UnsupportedElementError(
                 f"OpenSim document version {version!r}: only format 4.x (Version >= 30000, as "
                 "written by OpenSim 4) is supported; open and re-save it in OpenSim 4",
-                path=self.path, element="OpenSimDocument")
+                path=self.path,
+                element="OpenSimDocument",
+            )
         model = root.find("Model")
         self.frames["/ground"] = (GROUND, np.eye(4))
         ground = model.find("Ground")
@@ -322,8 +366,11 @@ class _Reader:
         body_set = model.find("BodySet/objects")
         for el in body_set if body_set is not None else []:
             if el.tag != "Body":
-                self.fail(f"<{el.tag}> in BodySet is not supported (only Body)", el,
-                          UnsupportedElementError)
+                self.fail(
+                    f"<{el.tag}> in BodySet is not supported (only Body)",
+                    el,
+                    UnsupportedElementError,
+                )
             name = el.get("name", "")
             if not name or name == GROUND or name in bodies:
                 self.fail("body needs a unique name other than 'ground'", el)
@@ -346,9 +393,17 @@ class _Reader:
             rng = self.floats(c, "range", 2, [-np.pi, np.pi] if motion == "rotational" else [-1, 1])
             if _bool(c, "prescribed"):
                 self.fail("prescribed coordinates are not supported", c, UnsupportedElementError)
-            out.append(Coordinate(name, joint, motion, self.number(c, "default_value", 0.0),
-                                  (float(rng[0]), float(rng[1])), _bool(c, "locked"),
-                                  _bool(c, "clamped")))
+            out.append(
+                Coordinate(
+                    name,
+                    joint,
+                    motion,
+                    self.number(c, "default_value", 0.0),
+                    (float(rng[0]), float(rng[1])),
+                    _bool(c, "locked"),
+                    _bool(c, "clamped"),
+                )
+            )
         return out
 
     def read_joints(self, model: ET.Element, bodies: dict[str, Body]):
@@ -360,8 +415,12 @@ class _Reader:
             self.collect_offset_frames(el.find("frames"), f"/jointset/{el.get('name', '')}")
         for el in elements:
             if el.tag not in SUPPORTED_JOINTS:
-                self.fail(f"joint type <{el.tag}> is not supported (supported: "
-                          f"{', '.join(SUPPORTED_JOINTS)})", el, UnsupportedElementError)
+                self.fail(
+                    f"joint type <{el.tag}> is not supported (supported: "
+                    f"{', '.join(SUPPORTED_JOINTS)})",
+                    el,
+                    UnsupportedElementError,
+                )
             name = el.get("name", "")
             owner = f"/jointset/{name}"
             refs = []
@@ -372,8 +431,11 @@ class _Reader:
                 refs.append(self.frame(self.join(owner, ref), el))
             (parent_body, t_parent), (child_body, t_child) = refs
             if child_body == GROUND:
-                self.fail("a joint whose child is ground (reversed joint) is not supported", el,
-                          UnsupportedElementError)
+                self.fail(
+                    "a joint whose child is ground (reversed joint) is not supported",
+                    el,
+                    UnsupportedElementError,
+                )
             translations, rotations, kinds = self.joint_axes(el)
             coords = self.read_coordinates(el, name, kinds)
             for c in coords:
@@ -386,16 +448,34 @@ class _Reader:
                     ax.coordinate = coord_names[int(ax.coordinate)]  # type: ignore[arg-type]
             for ax in translations + rotations:
                 if ax.coordinate is not None and ax.coordinate not in coord_names:
-                    self.fail(f"{ax.name} uses coordinate {ax.coordinate!r}, which is not one of "
-                              f"the joint's coordinates {coord_names}", el)
-            joints.append(Joint(name, el.tag, parent_body, t_parent, child_body, t_child,
-                                coord_names, translations, rotations))
+                    self.fail(
+                        f"{ax.name} uses coordinate {ax.coordinate!r}, which is not one of "
+                        f"the joint's coordinates {coord_names}",
+                        el,
+                    )
+            joints.append(
+                Joint(
+                    name,
+                    el.tag,
+                    parent_body,
+                    t_parent,
+                    child_body,
+                    t_child,
+                    coord_names,
+                    translations,
+                    rotations,
+                )
+            )
         children = [j.child_body for j in joints]
         for b in bodies:
             if children.count(b) != 1:
                 raise OsimImportError(
                     f"body {b!r} is the child of {children.count(b)} joints; a tree needs exactly "
-                    "one (closed loops are not supported)", path=self.path, element="Body", name=b)
+                    "one (closed loops are not supported)",
+                    path=self.path,
+                    element="Body",
+                    name=b,
+                )
         return joints, coordinates
 
     def joint_axes(self, el: ET.Element):
@@ -411,18 +491,35 @@ class _Reader:
         if el.tag == "PinJoint":
             return [], [ax("rotation_z", "rotation", z, 0)], ["rotational"]
         if el.tag == "UniversalJoint":
-            return [], [ax("rotation_x", "rotation", x, 0), ax("rotation_y", "rotation", y, 1)], \
-                ["rotational"] * 2
+            return (
+                [],
+                [ax("rotation_x", "rotation", x, 0), ax("rotation_y", "rotation", y, 1)],
+                ["rotational"] * 2,
+            )
         if el.tag == "BallJoint":
-            return [], [ax("rotation_x", "rotation", x, 0), ax("rotation_y", "rotation", y, 1),
-                        ax("rotation_z", "rotation", z, 2)], ["rotational"] * 3
+            return (
+                [],
+                [
+                    ax("rotation_x", "rotation", x, 0),
+                    ax("rotation_y", "rotation", y, 1),
+                    ax("rotation_z", "rotation", z, 2),
+                ],
+                ["rotational"] * 3,
+            )
         if el.tag == "FreeJoint":
-            return ([ax("translation_x", "translation", x, 3),
-                     ax("translation_y", "translation", y, 4),
-                     ax("translation_z", "translation", z, 5)],
-                    [ax("rotation_x", "rotation", x, 0), ax("rotation_y", "rotation", y, 1),
-                     ax("rotation_z", "rotation", z, 2)],
-                    ["rotational"] * 3 + ["translational"] * 3)
+            return (
+                [
+                    ax("translation_x", "translation", x, 3),
+                    ax("translation_y", "translation", y, 4),
+                    ax("translation_z", "translation", z, 5),
+                ],
+                [
+                    ax("rotation_x", "rotation", x, 0),
+                    ax("rotation_y", "rotation", y, 1),
+                    ax("rotation_z", "rotation", z, 2),
+                ],
+                ["rotational"] * 3 + ["translational"] * 3,
+            )
         # CustomJoint
         st = el.find("SpatialTransform")
         if st is None:
@@ -430,17 +527,22 @@ class _Reader:
         axes = {a.get("name"): a for a in st.findall("TransformAxis")}
         translations, rotations = [], []
         coord_kind: dict[str, str] = {}
-        for kind, names, out in (("rotation", ("rotation1", "rotation2", "rotation3"), rotations),
-                                 ("translation", ("translation1", "translation2", "translation3"),
-                                  translations)):
+        for kind, names, out in (
+            ("rotation", ("rotation1", "rotation2", "rotation3"), rotations),
+            ("translation", ("translation1", "translation2", "translation3"), translations),
+        ):
             for n in names:
                 a = axes.get(n)
                 if a is None:
                     continue
                 coords = (a.findtext("coordinates") or "").split()
                 if len(coords) > 1:
-                    self.fail(f"{n} depends on {len(coords)} coordinates {coords}; only functions "
-                              "of one coordinate are supported", el, UnsupportedElementError)
+                    self.fail(
+                        f"{n} depends on {len(coords)} coordinates {coords}; only functions "
+                        "of one coordinate are supported",
+                        el,
+                        UnsupportedElementError,
+                    )
                 axis = self.floats(a, "axis", 3)
                 norm = float(np.linalg.norm(axis))
                 if norm == 0.0:
@@ -452,8 +554,9 @@ class _Reader:
                 if coord is None:
                     func = fn.Constant(float(func.value(0.0)))
                 if coord is not None:
-                    coord_kind.setdefault(coord, "rotational" if kind == "rotation"
-                                          else "translational")
+                    coord_kind.setdefault(
+                        coord, "rotational" if kind == "rotation" else "translational"
+                    )
                 out.append(TransformAxis(n, kind, axis / norm, coord, func))
         coords_el = el.find("coordinates")
         names = [c.get("name", "") for c in (list(coords_el) if coords_el is not None else [])]
@@ -466,15 +569,22 @@ class _Reader:
         cset = model.find("ConstraintSet/objects")
         for el in list(cset) if cset is not None else []:
             if el.tag != "CoordinateCouplerConstraint":
-                self.fail(f"constraint type <{el.tag}> is not supported (only "
-                          "CoordinateCouplerConstraint)", el, UnsupportedElementError)
+                self.fail(
+                    f"constraint type <{el.tag}> is not supported (only "
+                    "CoordinateCouplerConstraint)",
+                    el,
+                    UnsupportedElementError,
+                )
             if not _bool(el, "isEnforced", True):
                 continue
             ind = (el.findtext("independent_coordinate_names") or "").split()
             dep = (el.findtext("dependent_coordinate_name") or "").strip()
             if len(ind) != 1:
-                self.fail(f"couples {len(ind)} independent coordinates {ind}; only one is "
-                          "supported", el, UnsupportedElementError)
+                self.fail(
+                    f"couples {len(ind)} independent coordinates {ind}; only one is supported",
+                    el,
+                    UnsupportedElementError,
+                )
             for c in (*ind, dep):
                 if c not in coordinates:
                     self.fail(f"refers to coordinate {c!r}, which no joint defines", el)
@@ -486,15 +596,22 @@ class _Reader:
             if scale != 1.0:
                 func = fn.Multiplier(scale, func)
             if func.linear_coefficients() is None:
-                self.fail(f"coupling function <{fel[0].tag}> is not linear; URDF mimic joints "
-                          "express only linear couplings", el, UnsupportedElementError)
+                self.fail(
+                    f"coupling function <{fel[0].tag}> is not linear; URDF mimic joints "
+                    "express only linear couplings",
+                    el,
+                    UnsupportedElementError,
+                )
             couplers.append(Coupler(el.get("name", ""), dep, ind[0], func))
         deps = [c.dependent for c in couplers]
         for c in couplers:
             if deps.count(c.dependent) > 1:
-                raise OsimImportError(f"coordinate {c.dependent!r} is dependent in several "
-                                      "couplers", path=self.path,
-                                      element="CoordinateCouplerConstraint", name=c.name)
+                raise OsimImportError(
+                    f"coordinate {c.dependent!r} is dependent in several couplers",
+                    path=self.path,
+                    element="CoordinateCouplerConstraint",
+                    name=c.name,
+                )
         return couplers
 
     def read_forces(self, model: ET.Element, bodies, coordinates):
@@ -553,8 +670,11 @@ class _Reader:
 
     def read_path_point(self, p: ET.Element, muscle: ET.Element, owner: str, coordinates):
         if p.tag not in ("PathPoint", "ConditionalPathPoint", "MovingPathPoint"):
-            self.fail(f"path point type <{p.tag}> in muscle {muscle.get('name')!r} is not "
-                      "supported", p, UnsupportedElementError)
+            self.fail(
+                f"path point type <{p.tag}> in muscle {muscle.get('name')!r} is not supported",
+                p,
+                UnsupportedElementError,
+            )
         ref = p.findtext("socket_parent_frame")
         if not ref:
             self.fail("path point without <socket_parent_frame>", p)
@@ -566,8 +686,9 @@ class _Reader:
             path = (p.findtext(tag) or "").strip()
             cname = path.rsplit("/", 1)[-1]
             if cname not in coordinates:
-                self.fail(f"<{tag}> refers to coordinate {path!r}, which the model does not "
-                          "have", p)
+                self.fail(
+                    f"<{tag}> refers to coordinate {path!r}, which the model does not have", p
+                )
             return cname
 
         if p.tag == "ConditionalPathPoint":
@@ -606,5 +727,7 @@ def read_osim(path: str | Path) -> OsimModel:
     try:
         data = path.read_bytes()
     except OSError as exc:
-        raise OsimImportError(f"cannot read the model file: {exc.strerror}", path=str(path)) from exc
+        raise OsimImportError(
+            f"cannot read the model file: {exc.strerror}", path=str(path)
+        ) from exc
     return _Reader(path).read(data)

@@ -77,7 +77,9 @@ def urdf_text(robot: str, links: list[UrdfLink], joints: list[UrdfJoint], commen
             out.append(f'    <limit lower="{num(lo)}" upper="{num(hi)}" effort="0" velocity="0"/>')
         if j.mimic is not None:
             mj, m, o = j.mimic
-            out.append(f'    <mimic joint={quoteattr(mj)} multiplier="{num(m)}" offset="{num(o)}"/>')
+            out.append(
+                f'    <mimic joint={quoteattr(mj)} multiplier="{num(m)}" offset="{num(o)}"/>'
+            )
         out.append("  </joint>")
     out.append("</robot>")
     return "\n".join(out) + "\n"
