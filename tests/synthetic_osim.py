@@ -4,8 +4,9 @@ FreeJoint, BallJoint, UniversalJoint, PinJoint, WeldJoint and CustomJoints with 
 constant rotations, PolynomialFunction, MultiplierFunction and NaturalCubicSpline axes; nested
 PhysicalOffsetFrames with orientations (in joints, in a body's components and at model level);
 a coordinate coupled to a coordinate of another branch that Pinocchio parses later; a locked
-coordinate; and a muscle with fixed, conditional and moving points (NaturalCubicSpline,
-MultiplierFunction, PiecewiseLinearFunction), one of them in an offset frame.
+coordinate; and a Thelen2003 muscle with fixed, conditional and moving points (NaturalCubicSpline,
+MultiplierFunction, PiecewiseLinearFunction), one of them in an offset frame, and a
+DeGrooteFregly2016 muscle attached to a nested offset frame.
 """
 
 from __future__ import annotations
@@ -235,6 +236,14 @@ def synthetic_osim_text() -> str:
         + _point("via", "/bodyset/b4", "0.01 0.01 0.02")
         + _point("insertion", "/bodyset/b8", "0.0 -0.04 0.01")
         + "</objects></PathPointSet></GeometryPath></Thelen2003Muscle>"
+        '<DeGrooteFregly2016Muscle name="m2"><max_isometric_force>300</max_isometric_force>'
+        "<optimal_fiber_length>0.08</optimal_fiber_length>"
+        "<tendon_slack_length>0.15</tendon_slack_length>"
+        "<pennation_angle_at_optimal>0.05</pennation_angle_at_optimal>"
+        '<GeometryPath name="path"><PathPointSet><objects>'
+        + _point("o2", "/bodyset/b2/b2_site/b2_subsite", "0.01 0.0 0.02")
+        + _point("i2", "/bodyset/b7", "0.0 -0.02 0.01")
+        + "</objects></PathPointSet></GeometryPath></DeGrooteFregly2016Muscle>"
     )
     coupler = (
         '<CoordinateCouplerConstraint name="dep_con"><isEnforced>true</isEnforced>'
