@@ -16,6 +16,7 @@ from .exceptions import (
     SidecarError,
     UnknownNameError,
     UnsupportedElementError,
+    UnsupportedModelError,
 )
 
 __all__ = [
@@ -26,5 +27,6 @@ __all__ = [
     "SidecarError",
     "UnknownNameError",
     "UnsupportedElementError",
+    "UnsupportedModelError",
     "__version__",
 ]

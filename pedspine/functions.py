@@ -12,6 +12,7 @@ Input and output are in the coordinate's SI unit (rad or m) and in the target's 
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -167,7 +168,22 @@ class _Knots(Function):
         x = np.asarray(self.x)
         return np.clip(np.searchsorted(x, xv, side="right") - 1, 0, len(x) - 2)
 
+    def _scalar(self, x: float, derivative: bool) -> float:
+        xs = self.x
+        if x < xs[0]:
+            return float(self._b[0]) if derivative else self.y[0] + (x - xs[0]) * self._b[0]
+        if x > xs[-1]:
+            return float(self._b[-1]) if derivative else self.y[-1] + (x - xs[-1]) * self._b[-1]
+        i = min(max(bisect.bisect_right(xs, x) - 1, 0), len(xs) - 2)
+        dx = x - xs[i]
+        b, c, d = self._b[i], self._c[i], self._d[i]
+        if derivative:
+            return float(b + dx * (2.0 * c + 3.0 * dx * d))
+        return float(self.y[i] + dx * (b + dx * (c + dx * d)))
+
     def value(self, x: ArrayLike) -> ArrayLike:
+        if isinstance(x, float | int):
+            return self._scalar(float(x), False)
         xv = np.asarray(x, dtype=float)
         xs = np.asarray(self.x)
         ys = np.asarray(self.y)
@@ -180,6 +196,8 @@ class _Knots(Function):
         return out if out.ndim else float(out)
 
     def derivative(self, x: ArrayLike) -> ArrayLike:
+        if isinstance(x, float | int):
+            return self._scalar(float(x), True)
         xv = np.asarray(x, dtype=float)
         xs = np.asarray(self.x)
         i = self._locate(xv)

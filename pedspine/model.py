@@ -72,6 +72,19 @@ class Model:
                 f"the sidecar's {len(self._q_index)} independent coordinates do not match "
                 f"Pinocchio's nq={m.nq}"
             )
+        names = [c.name for c in self.sidecar.coordinates]
+        ind = [i for i, c in enumerate(self.sidecar.coordinates) if c.name in self._q_index]
+        dep = [i for i, c in enumerate(self.sidecar.coordinates) if c.coupling is not None]
+        specs = self.sidecar.coordinates
+        self._vec_default = np.array([c.default_si for c in specs])
+        self._vec_ind = np.array(ind, dtype=int)
+        self._vec_q = np.array([self._q_index[specs[i].name] for i in ind], dtype=int)
+        self._vec_mult = np.array([specs[i].pinocchio.multiplier for i in ind])
+        self._vec_offset = np.array([specs[i].pinocchio.offset for i in ind])
+        self._vec_dep = np.array(dep, dtype=int)
+        self._vec_dep_ind = np.array([names.index(specs[i].coupling[0]) for i in dep], dtype=int)
+        self._vec_dep_a = np.array([specs[i].coupling[1] for i in dep])
+        self._vec_dep_b = np.array([specs[i].coupling[2] for i in dep])
         self._body_frame = {}
         for b in (self.sidecar.ground_link, *self.sidecar.bodies):
             if not m.existFrame(b, pin.FrameType.BODY):
@@ -162,6 +175,52 @@ class Model:
             v = values_si.get(name, c.default_si)
             q[i] = c.pinocchio.multiplier * v + c.pinocchio.offset  # type: ignore[union-attr]
         return q
+
+    def pose(
+        self, values: Mapping[str, float] | None = None, /, *, clamp: bool = False, **by_name: float
+    ) -> np.ndarray:
+        """Pinocchio q from coordinate values in the sidecar's units (deg for rotations, m for
+        translations), e.g. ``model.pose(pelvis_tilt=-30, hip_flexion_r=30)``.
+
+        Unspecified coordinates take their defaults. Raises like :meth:`configuration`;
+        ``clamp=True`` clamps values outside a coordinate's range instead of raising.
+        """
+        merged = {**(values or {}), **by_name}
+        si = {}
+        for name, value in merged.items():
+            c = self.coordinate(name)
+            try:
+                v = float(value)
+            except (TypeError, ValueError):
+                raise InvalidValueError(
+                    f"coordinate {name!r}", value, f"a number in {c.unit}"
+                ) from None
+            if not math.isfinite(v):
+                raise InvalidValueError(
+                    f"coordinate {name!r}", value, f"a finite number in {c.unit}"
+                )
+            si[name] = v * c.to_si
+        try:
+            return self.configuration(si, clamp=clamp)
+        except InvalidValueError as exc:
+            c = self.coordinates[exc.what.split("'")[1]]
+            lo, hi = (b / c.to_si for b in c.range_si)
+            raise InvalidValueError(
+                exc.what,
+                merged[c.name],
+                f"a value within [{lo:g}, {hi:g}] {c.unit}"
+                if "range" in exc.expected
+                else exc.expected,
+            ) from None
+
+    def coordinate_vector(self, q: np.ndarray) -> np.ndarray:
+        """Every coordinate's value (SI) at q, in sidecar order (the array form of
+        :meth:`coordinate_values`)."""
+        q = np.asarray(q, dtype=float)
+        out = self._vec_default.copy()
+        out[self._vec_ind] = (q[self._vec_q] - self._vec_offset) / self._vec_mult
+        out[self._vec_dep] = self._vec_dep_a * out[self._vec_dep_ind] + self._vec_dep_b
+        return out
 
     def coordinate_values(self, q: np.ndarray) -> dict[str, float]:
         """Every coordinate's value (SI) at configuration q: independent, coupled and locked."""

@@ -100,3 +100,10 @@ def test_bad_knots_are_rejected():
         fn.SimmSpline((0.0, 1.0), (1.0,))
     with pytest.raises(InvalidValueError, match="function type"):
         fn.function_from_dict({"type": "StepFunction"})
+
+
+@pytest.mark.parametrize("f", FUNCTIONS, ids=lambda f: f.kind)
+def test_scalar_and_array_evaluation_agree(f):
+    xs = np.linspace(-3.5, 3.5, 71)
+    assert np.allclose([f.value(float(x)) for x in xs], f.value(xs), rtol=0, atol=1e-15)
+    assert np.allclose([f.derivative(float(x)) for x in xs], f.derivative(xs), rtol=0, atol=1e-15)
