@@ -34,6 +34,11 @@ THELEN_KSHAPE_ACTIVE_DEFAULT = 0.45
 #: (b1, b2, b3, b4) of each Gaussian b1 * exp(-0.5 (l - b2)^2 / (b3 + b4 l)^2), with b11 set so
 #: that f(1) = 1, as OpenSim 4.6's DeGrooteFregly2016Muscle uses them (tests compare the curve
 #: with OpenSim's calcActiveForceLengthMultiplier).
+#: Limits OpenSim 4.6 applies (matched by the tests against calcInextensibleTendonActiveFiber
+#: Force): a Thelen2003 fibre beyond the maximum pennation angle acos(0.1) produces no force
+#: along the tendon; DeGrooteFregly2016 clamps the normalised fibre length to [0.2, 1.8].
+THELEN_MIN_COS_PENNATION = 0.1
+DE_GROOTE_NORM_FIBER_LENGTH_RANGE = (0.2, 1.8)
 DE_GROOTE_2016_ACTIVE = (
     (0.8150671134243542, 1.055033428970575, 0.162384573599574, 0.063303448465465),
     (0.433004984392647, 0.716775413397760, -0.029947116970696, 0.200356847296188),
@@ -96,8 +101,10 @@ class MuscleCapacity:
         fl[self._thelen] = thelen_active_force_length(
             norm[self._thelen], self._kshape[self._thelen]
         )
+        fl[self._thelen & (cos_alpha < THELEN_MIN_COS_PENNATION)] = 0.0
+        lo, hi = DE_GROOTE_NORM_FIBER_LENGTH_RANGE
         fl[self._degroote] = de_groote_active_force_length(
-            norm[self._degroote], self._width[self._degroote]
+            np.clip(norm[self._degroote], lo, hi), self._width[self._degroote]
         )
         # OpenSim 4.6's DeGrooteFregly2016Muscle reports its active force along the fibre
         # (no cos(alpha)) to static optimisation; pedspine does the same to match it.
