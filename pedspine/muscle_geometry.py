@@ -149,6 +149,11 @@ class MuscleGeometry:
         self._data = pm.createData()
         self._pin = pin
 
+    def to_coordinate_columns(self, jac_pin: np.ndarray) -> np.ndarray:
+        """Columns of a Jacobian w.r.t. Pinocchio's v, reordered and scaled to the
+        coordinates (``model.independent_coordinates`` order)."""
+        return jac_pin[..., self._col_to_v] * self._col_scale
+
     def _independent_of(self, coordinate: str) -> list[str]:
         c = self.model.coordinates[coordinate]
         if c.coupling is not None:
@@ -221,7 +226,7 @@ class MuscleGeometry:
             (w.ravel()[order], indices, indptr), shape=(self.n_muscles, 6 * len(self._frame_ids))
         )
         # Jacobian columns reordered and scaled from Pinocchio's q to the coordinates
-        jac_coordinates = jac.reshape(-1, pm.nv)[:, self._col_to_v] * self._col_scale
+        jac_coordinates = self.to_coordinate_columns(jac.reshape(-1, pm.nv))
         dl = forces @ jac_coordinates  # dL/dq, (muscles, coordinates)
         col = self._col
         for k, derivs in dloc.items():

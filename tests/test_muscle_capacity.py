@@ -39,16 +39,25 @@ def test_capacity_matches_opensim(name, tmp_path):
     # fails for some fascicles
     n_poses = 1 if name == "cyclistFullBodyMuscle" else 5
     for k in range(n_poses):
-        values = {} if n_poses == 1 else {
-            c: float(rng.uniform(*model.coordinates[c].range_si))
-            for c in model.independent_coordinates}
+        values = (
+            {}
+            if n_poses == 1
+            else {
+                c: float(rng.uniform(*model.coordinates[c].range_si))
+                for c in model.independent_coordinates
+            }
+        )
         q = model.configuration(values)
         peer.set_pose(model.coordinate_values(q))
         peer.model.realizeVelocity(peer.state)
         om = peer.model.getMuscles()
         lengths = np.array([om.get(m.name).getLength(peer.state) for m in muscles])
-        theirs = np.array([om.get(m.name).calcInextensibleTendonActiveFiberForce(peer.state, 1.0)
-                           for m in muscles])
+        theirs = np.array(
+            [
+                om.get(m.name).calcInextensibleTendonActiveFiberForce(peer.state, 1.0)
+                for m in muscles
+            ]
+        )
         ours = capacity.capacity_N(lengths)
         # a path shorter than its tendon's slack length has no rigid-tendon state: OpenSim
         # then reports a fibre with a negative pennation cosine; such muscles are not compared
@@ -57,7 +66,8 @@ def test_capacity_matches_opensim(name, tmp_path):
         i = int(np.argmax(err))
         assert err[i] < CAPACITY_TOL_N + 1e-12 * abs(theirs[i]), (
             f"{name} pose {k}: {muscles[i].name} ({muscles[i].type}) {ours[i]} N vs OpenSim "
-            f"{theirs[i]} N")
+            f"{theirs[i]} N"
+        )
 
 
 @requires_opensim

@@ -64,7 +64,8 @@ def test_moment_arms_match_finite_differences(name, synthetic_model):
         state = geometry.at(model.configuration(values))
         lengths = path_lengths_m(model, model.configuration(values))
         assert np.allclose(state.lengths_m, [lengths[n] for n in names], rtol=1e-12, atol=1e-12), (
-            f"{name} pose {k}: batched and per-muscle lengths differ")
+            f"{name} pose {k}: batched and per-muscle lengths differ"
+        )
         arms = state.moment_arms.toarray()
         for j, c in enumerate(geometry.coordinates):
             plus, minus = dict(values), dict(values)
@@ -78,7 +79,8 @@ def test_moment_arms_match_finite_differences(name, synthetic_model):
             worst = int(np.argmax(err))
             assert err[worst] < MOMENT_ARM_TOL_M, (
                 f"{name} pose {k}: moment arm of {names[worst]} about {c}: {arms[worst, j]:.9f} "
-                f"vs finite differences {fd[worst]:.9f}")
+                f"vs finite differences {fd[worst]:.9f}"
+            )
 
 
 def test_pattern_follows_the_skeleton():
@@ -91,8 +93,12 @@ def test_pattern_follows_the_skeleton():
     rows = {m.name: i for i, m in enumerate(model.sidecar.muscles)}
     glmed = set(arms[rows["glmed1_r"]].indices)
     assert cols["hip_flexion_r"] in glmed and cols["hip_adduction_r"] in glmed
-    assert not glmed & {cols["L4_L5_FE"], cols["hip_flexion_l"], cols["pelvis_tx"],
-                        cols["pelvis_tilt"]}, "a right hip muscle has spine, left-leg or pelvis entries"
+    assert not glmed & {
+        cols["L4_L5_FE"],
+        cols["hip_flexion_l"],
+        cols["pelvis_tx"],
+        cols["pelvis_tilt"],
+    }, "a right hip muscle has spine, left-leg or pelvis entries"
     density = arms.nnz / (arms.shape[0] * arms.shape[1])
     assert density < 0.2, f"pattern is {density:.0%} full"
     # outside the pattern, perturbing a coordinate leaves the muscle length unchanged
@@ -136,10 +142,14 @@ def test_gait2354_moment_arms_match_opensim(linearised, tmp_path):
     assert not [a for a in report["approximations"] if a["kind"] == "rotation"]
     approx = {}
     for j in report["approximated_joints"]:
-        slopes = [a["max_derivative_error"] for a in report["approximations"]
-                  if a["joint"] == j["joint"]]
-        approx[j["child_body"]] = (j["coordinates"], j["max_position_error_m"],
-                                   float(np.linalg.norm(slopes)))
+        slopes = [
+            a["max_derivative_error"] for a in report["approximations"] if a["joint"] == j["joint"]
+        ]
+        approx[j["child_body"]] = (
+            j["coordinates"],
+            j["max_position_error_m"],
+            float(np.linalg.norm(slopes)),
+        )
     rng = np.random.default_rng(17)
     failures = []
     for k in range(N_POSES):
@@ -157,8 +167,10 @@ def test_gait2354_moment_arms_match_opensim(linearised, tmp_path):
                 if not linearised:
                     tol += _crossing_bound(model, geometry, state, i, j, c, approx)
                 if abs(arms[i, j] - theirs) > tol:
-                    failures.append(f"pose {k} {m.name}/{c}: {arms[i, j]:.6f} vs OpenSim "
-                                    f"{theirs:.6f} (allowed {tol:.2g})")
+                    failures.append(
+                        f"pose {k} {m.name}/{c}: {arms[i, j]:.6f} vs OpenSim "
+                        f"{theirs:.6f} (allowed {tol:.2g})"
+                    )
     assert not failures, "; ".join(failures[:5])
 
 
@@ -175,15 +187,23 @@ def _crossing_bound(model, geometry, state, i, j, c, approx) -> float:
     slope error + e_pos + 2 e_pos |d'| / |d| per crossing segment, |d'| <= MAX_LEVER_M."""
     pm = model.pin_model
     pts = [k for k in range(len(state.active)) if geometry._muscle_of[k] == i and state.active[k]]
-    supports = [list(pm.supports[pm.frames[model.body_frame_id(geometry.bodies[
-        geometry._body_of[k]])].parentJoint]) for k in pts]
+    supports = [
+        list(
+            pm.supports[
+                pm.frames[model.body_frame_id(geometry.bodies[geometry._body_of[k]])].parentJoint
+            ]
+        )
+        for k in pts
+    ]
     bound = 0.0
     for child, (coords, e_pos, e_slope) in approx.items():
         joint = pm.frames[model.body_frame_id(child)].parentJoint
         for a in range(len(pts) - 1):
             if (joint in supports[a]) == (joint in supports[a + 1]):
                 continue
-            d = np.linalg.norm(state.points_in_ground_m[pts[a + 1]] - state.points_in_ground_m[pts[a]])
+            d = np.linalg.norm(
+                state.points_in_ground_m[pts[a + 1]] - state.points_in_ground_m[pts[a]]
+            )
             lever = 0.0 if model.coordinates[c].motion == "translational" else MAX_LEVER_M
             bound += (e_slope if c in coords else 0.0) + e_pos + 2 * e_pos * lever / d
     return bound

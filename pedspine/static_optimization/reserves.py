@@ -1,0 +1,64 @@
+"""Reserve actuators of static optimisation: coordinate reserves and point actuators.
+
+Coordinate reserves are torque (or force) actuators on every independent coordinate, weak by
+default (optimal torque 1 N·m, so each N·m costs as much as one fully active muscle) and always
+reported. Point actuators apply a bounded force (three ground-axis components) at a point of a
+body: the reference paper's 10 kN "residual point actuators" standing in for floor, plate or
+table (Schmid et al. 2020, §2.3.1).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+from ..exceptions import InvalidValueError
+from ..loads import _vector3
+
+DEFAULT_OPTIMAL_TORQUE = 1.0  # N·m (rotational) or N (translational)
+PAPER_POINT_ACTUATOR_MAX_FORCE_N = 10_000.0  # Schmid et al. 2020, §2.3.1
+
+
+@dataclass(frozen=True)
+class CoordinateReserves:
+    """A reserve actuator on every independent coordinate.
+
+    Attributes:
+        optimal_torque: default optimal torque (N·m or N); cost (tau / optimal)^2.
+        per_coordinate: optimal torques by coordinate name, overriding the default.
+        max_normalised: |tau / optimal| bound; ``math.inf`` for unbounded reserves.
+    """
+
+    optimal_torque: float = DEFAULT_OPTIMAL_TORQUE
+    per_coordinate: Mapping[str, float] = field(default_factory=dict)
+    max_normalised: float = math.inf
+
+    def __post_init__(self) -> None:
+        for name, value in {"default": self.optimal_torque, **self.per_coordinate}.items():
+            if not (math.isfinite(value) and value > 0):
+                raise InvalidValueError(
+                    f"optimal torque of reserve {name!r}", value, "a finite value > 0 (N·m or N)"
+                )
+        if not self.max_normalised > 0:
+            raise InvalidValueError("max_normalised", self.max_normalised, "a value > 0")
+
+
+@dataclass(frozen=True)
+class PointActuator:
+    """A force actuator at a body point: components along the ground axes, each bounded by
+    ``max_force_N``; cost (f / max_force_N)^2 per component."""
+
+    name: str
+    body: str
+    point_m: tuple[float, float, float]
+    max_force_N: float = PAPER_POINT_ACTUATOR_MAX_FORCE_N
+
+    def __post_init__(self) -> None:
+        object.__setattr__(
+            self, "point_m", _vector3(f"point of actuator {self.name!r}", self.point_m)
+        )
+        if not (math.isfinite(self.max_force_N) and self.max_force_N > 0):
+            raise InvalidValueError(
+                f"max force of actuator {self.name!r}", self.max_force_N, "a finite force > 0 N"
+            )

@@ -1,0 +1,134 @@
+"""Solve a :class:`StaticOptimizationProblem` with ProxQP (dense with box constraints, or
+sparse with the bounds as inequalities), warm-started from the previous solution.
+
+Never hangs: iterations are bounded, and a problem ProxQP cannot solve returns its status and
+residual instead of raising.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from .problem import StaticOptimizationProblem
+
+BACKENDS = ("dense", "sparse", "auto")
+#: Up to this many variables the dense backend is chosen by "auto" (measured by
+#: scripts/bench_statics.py: dense wins on Gait2354's 77 variables, sparse on the cyclist's 600).
+AUTO_DENSE_MAX_VARIABLES = 200
+EPS_ABS = 1e-9
+MAX_ITER = 1000
+
+
+def _import_proxsuite():
+    try:
+        import proxsuite
+    except ImportError as exc:  # pragma: no cover - hard dependency
+        raise ImportError("pedspine needs ProxQP: pip install proxsuite") from exc
+    return proxsuite
+
+
+@dataclass(frozen=True)
+class QPSolution:
+    x: np.ndarray
+    status: str  # "solved", "max_iterations", "primal_infeasible", "dual_infeasible", ...
+    iterations: int
+    solve_time_s: float
+    residual_norm: float
+    backend: str
+
+
+def choose_backend(problem: StaticOptimizationProblem, backend: str) -> str:
+    if backend not in BACKENDS:
+        from ..exceptions import InvalidValueError
+
+        raise InvalidValueError("backend", backend, f"one of {BACKENDS}")
+    if backend != "auto":
+        return backend
+    return "dense" if problem.n_variables <= AUTO_DENSE_MAX_VARIABLES else "sparse"
+
+
+def _status(info) -> str:
+    name = str(info.status).rsplit(".", 1)[-1]
+    return {
+        "PROXQP_SOLVED": "solved",
+        "PROXQP_MAX_ITER_REACHED": "max_iterations",
+        "PROXQP_PRIMAL_INFEASIBLE": "primal_infeasible",
+        "PROXQP_DUAL_INFEASIBLE": "dual_infeasible",
+        "PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE": "closest_primal_feasible",
+    }.get(name, name)
+
+
+class QPSolver:
+    """A reusable ProxQP solver for a sequence of problems of the same size and pattern."""
+
+    def __init__(
+        self, backend: str = "auto", *, eps_abs: float = EPS_ABS, max_iter: int = MAX_ITER
+    ):
+        self.backend = backend
+        self.eps_abs = eps_abs
+        self.max_iter = max_iter
+        self._qp = None
+        self._key = None
+
+    def solve(
+        self, problem: StaticOptimizationProblem, warm_start: np.ndarray | None = None
+    ) -> QPSolution:
+        proxsuite = _import_proxsuite()
+        proxqp = proxsuite.proxqp
+        backend = choose_backend(problem, self.backend)
+        n, m = problem.n_variables, problem.A.shape[0]
+        t0 = time.perf_counter()
+        if backend == "dense":
+            dense = proxqp.dense
+            qp = dense.QP(
+                n, m, 0, True, dense.HessianType.Diagonal, dense.DenseBackend.PrimalDualLDLT
+            )
+            self._settings(qp)
+            qp.init(
+                np.diag(np.full(n, 2.0)),
+                np.zeros(n),
+                problem.A.toarray(),
+                problem.b,
+                None,
+                None,
+                None,
+                problem.lower,
+                problem.upper,
+            )
+        else:
+            qp = proxqp.sparse.QP(n, m, n)
+            self._settings(qp)
+            qp.init(
+                sp.identity(n, format="csc") * 2.0,
+                np.zeros(n),
+                problem.A,
+                problem.b,
+                sp.identity(n, format="csc"),
+                problem.lower,
+                problem.upper,
+            )
+        if warm_start is not None and warm_start.shape == (n,):
+            qp.settings.initial_guess = proxqp.InitialGuess.WARM_START
+            qp.solve(warm_start, None, None)
+        else:
+            qp.solve()
+        elapsed = time.perf_counter() - t0
+        x = np.array(qp.results.x)
+        return QPSolution(
+            x,
+            _status(qp.results.info),
+            int(qp.results.info.iter),
+            elapsed,
+            float(np.linalg.norm(problem.residual(x))),
+            backend,
+        )
+
+    def _settings(self, qp) -> None:
+        qp.settings.eps_abs = self.eps_abs
+        qp.settings.eps_rel = 0.0
+        qp.settings.max_iter = self.max_iter
+        qp.settings.verbose = False
