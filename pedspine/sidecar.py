@@ -86,6 +86,18 @@ class MuscleSpec:
 
 
 @dataclass(frozen=True)
+class JointSpec:
+    """An OpenSim joint: parent and child bodies, its coordinates and moving URDF joints."""
+
+    name: str
+    type: str
+    parent: str
+    child: str
+    coordinates: tuple[str, ...]
+    urdf_joints: tuple[str, ...]
+
+
+@dataclass(frozen=True)
 class Sidecar:
     model: str
     urdf: str
@@ -93,6 +105,7 @@ class Sidecar:
     gravity_m_per_s2: np.ndarray
     ground_link: str
     bodies: tuple[str, ...]
+    joints: tuple[JointSpec, ...]
     coordinates: tuple[CoordinateSpec, ...]
     muscles: tuple[MuscleSpec, ...]
 
@@ -229,6 +242,17 @@ def from_dict(doc: dict[str, Any], path: str = "") -> Sidecar:
         gravity_m_per_s2=np.array(doc["gravity_m_per_s2"], dtype=float),
         ground_link=doc["ground_link"],
         bodies=tuple(doc["bodies"]),
+        joints=tuple(
+            JointSpec(
+                j["name"],
+                j["type"],
+                j["parent"],
+                j["child"],
+                tuple(j["coordinates"]),
+                tuple(j["urdf_joints"]),
+            )
+            for j in doc["joints"]
+        ),
         coordinates=tuple(coords),
         muscles=tuple(muscles),
     )

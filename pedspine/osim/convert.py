@@ -91,6 +91,7 @@ def convert(model: OsimModel, urdf_name: str) -> Conversion:
     moving: list[Step] = []
     approximations: list[Approximation] = []
     approximated_joints = []
+    joint_records = []
     for joint in model.joints:
         steps, approx = joint_steps(joint, coords, couplers)
         approximations += approx
@@ -131,6 +132,16 @@ def convert(model: OsimModel, urdf_name: str) -> Conversion:
             current, pending, n_moving = link, np.eye(4), n_moving + 1
         if joint_record:
             joint_record["motion_frame_link"] = current  # the frame M the errors refer to
+        joint_records.append(
+            {
+                "name": joint.name,
+                "type": joint.type,
+                "parent": joint.parent_body,
+                "child": joint.child_body,
+                "coordinates": joint.coordinates,
+                "urdf_joints": [s.name for s in steps if s.coordinate is not None],
+            }
+        )
         ujoints.append(
             UrdfJoint(
                 joint.name if n_moving == 0 else f"{joint.name}_child_offset",
@@ -227,6 +238,7 @@ def convert(model: OsimModel, urdf_name: str) -> Conversion:
         "gravity_m_per_s2": [float(g) for g in model.gravity_m_per_s2],
         "ground_link": GROUND,
         "bodies": list(model.bodies),
+        "joints": joint_records,
         "coordinates": coordinate_records,
         "muscles": muscles,
     }
