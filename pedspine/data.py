@@ -31,6 +31,35 @@ def tables_dir() -> Path:
     return _root("tables")
 
 
+def load_table(name: str) -> list[dict[str, object]]:
+    """Rows of ``tables/NAME.csv``; numeric cells become floats (sources in SOURCES.md)."""
+    import csv
+
+    path = tables_dir() / f"{name}.csv"
+    if not path.is_file():
+        known = sorted(p.stem for p in tables_dir().glob("*.csv"))
+        raise UnknownNameError("table", name, known)
+    rows = []
+    with path.open(newline="", encoding="utf-8") as fh:
+        for row in csv.DictReader(fh):
+            out: dict[str, object] = {}
+            for key, value in row.items():
+                try:
+                    out[key] = float(value)
+                except (TypeError, ValueError):
+                    out[key] = value
+            rows.append(out)
+    return rows
+
+
+def constant(name: str) -> float:
+    """A named constant of ``tables/constants.csv``."""
+    rows = {r["name"]: r for r in load_table("constants")}
+    if name not in rows:
+        raise UnknownNameError("constant", name, rows)
+    return float(rows[name]["value"])  # type: ignore[arg-type]
+
+
 def shipped_models() -> dict[str, tuple[Path, Path]]:
     """Shipped models by name: (URDF path, sidecar path)."""
     out = {}
