@@ -11,7 +11,7 @@ from .exceptions import PedspineError
 def _import_osim(args: argparse.Namespace) -> int:
     from .osim import import_osim
 
-    result = import_osim(args.model, args.out, name=args.name)
+    result = import_osim(args.model, args.out, name=args.name, approximation=args.approximation)
     print(result.text, end="")
     print(f"wrote {result.urdf_path}, {result.sidecar_path} and the report beside them")
     return 0
@@ -27,6 +27,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--name",
         default=None,
         help="base name of the output files (default: the model file's stem)",
+    )
+    p.add_argument(
+        "--approximation",
+        choices=["least_squares", "tangent"],
+        default="least_squares",
+        help="line replacing a function URDF cannot express (e.g. a knee spline): "
+        "least-squares slope over the range (default) or tangent at the default pose",
     )
     p.set_defaults(func=_import_osim)
     return parser

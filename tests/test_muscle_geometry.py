@@ -207,3 +207,34 @@ def _crossing_bound(model, geometry, state, i, j, c, approx) -> float:
             lever = 0.0 if model.coordinates[c].motion == "translational" else MAX_LEVER_M
             bound += (e_slope if c in coords else 0.0) + e_pos + 2 * e_pos * lever / d
     return bound
+
+
+@requires_opensim
+@pytest.mark.opensim
+def test_tangent_import_is_exact_at_the_default_knee_angle(tmp_path):
+    """With approximation="tangent", positions and moment arms are exact wherever the knees
+    are at their default angle, even on the source model (no linearisation)."""
+    from conftest import source_model
+
+    from pedspine.opensim_peer import OpenSimPeer
+    from pedspine.osim import import_osim
+
+    osim_path = source_model("gait2354_simbody")
+    model = Model.load(import_osim(osim_path, tmp_path, approximation="tangent").sidecar_path)
+    peer = OpenSimPeer(osim_path)
+    geometry = MuscleGeometry(model)
+    rng = np.random.default_rng(23)
+    for k in range(N_POSES):
+        values = random_values(model, rng)
+        values["knee_angle_r"] = model.coordinates["knee_angle_r"].default_si
+        values["knee_angle_l"] = model.coordinates["knee_angle_l"].default_si
+        q = model.configuration(values)
+        arms = geometry.at(q).moment_arms.toarray()
+        peer.set_pose(model.coordinate_values(q))
+        muscles = peer.model.getMuscles()
+        for i, m in enumerate(model.sidecar.muscles):
+            for j, c in enumerate(geometry.coordinates):
+                theirs = muscles.get(m.name).computeMomentArm(peer.state, peer.coordinates[c])
+                assert abs(arms[i, j] - theirs) < MOMENT_ARM_TOL_M, (
+                    f"gait2354 (tangent) pose {k}: {m.name}/{c}: {arms[i, j]} vs {theirs}"
+                )

@@ -60,10 +60,18 @@ def _write_all_or_nothing(out_dir: Path, files: dict[str, str]) -> None:
 
 
 def import_osim(
-    model_path: str | Path, out_dir: str | Path, *, name: str | None = None
+    model_path: str | Path,
+    out_dir: str | Path,
+    *,
+    name: str | None = None,
+    approximation: str = "least_squares",
 ) -> ImportResult:
     """Import an OpenSim model into ``out_dir`` as ``NAME.urdf``, ``NAME.sidecar.json``,
     ``NAME.import_report.json`` and ``NAME.import_report.txt`` (NAME: the model file's stem).
+
+    ``approximation`` chooses how functions URDF cannot express are replaced by lines:
+    ``"least_squares"`` (smallest worst-case error over the range) or ``"tangent"`` (exact
+    at the default pose); see :func:`pedspine.osim.joint_chains.fit_affine`.
 
     The model is read and converted completely before anything is written; files are written
     to a temporary folder and then moved into place, so a failure leaves ``out_dir`` as it was.
@@ -75,7 +83,7 @@ def import_osim(
     out_dir = Path(out_dir)
     stem = name or model_path.stem
     model = read_osim(model_path)
-    conv: Conversion = convert(model, f"{stem}.urdf")
+    conv: Conversion = convert(model, f"{stem}.urdf", approximation)
     files = {
         f"{stem}.urdf": conv.urdf,
         f"{stem}.sidecar.json": dumps(conv.sidecar),

@@ -79,7 +79,7 @@ def _point_record(p: PathPoint) -> dict[str, Any]:
     return rec
 
 
-def convert(model: OsimModel, urdf_name: str) -> Conversion:
+def convert(model: OsimModel, urdf_name: str, approximation: str = "least_squares") -> Conversion:
     """Build the URDF, the sidecar and the import report of a model read by ``read_osim``."""
     coords = model.coordinates
     couplers = {c.dependent: c for c in model.couplers}
@@ -93,7 +93,7 @@ def convert(model: OsimModel, urdf_name: str) -> Conversion:
     approximated_joints = []
     joint_records = []
     for joint in model.joints:
-        steps, approx = joint_steps(joint, coords, couplers)
+        steps, approx = joint_steps(joint, coords, couplers, approximation)
         approximations += approx
         if approx:
             pos_err, rot_err = measure_joint_error(joint, steps, coords, couplers)
@@ -267,6 +267,7 @@ def convert(model: OsimModel, urdf_name: str) -> Conversion:
             "muscles_with_wrapping": sum(bool(m.wrap_objects) for m in model.muscles),
             "total_mass_kg": float(sum(b.mass_kg for b in model.bodies.values())),
         },
+        "approximation_method": approximation,
         "approximations": [
             {
                 "joint": a.joint,
@@ -303,9 +304,11 @@ def convert(model: OsimModel, urdf_name: str) -> Conversion:
         "notes": [
             "Locked coordinates are fixed joints at their default value.",
             "Coupled coordinates are URDF mimic joints of their independent coordinate.",
-            "An approximated axis follows the straight line through its exact value at the "
-            "coordinate's default, with the least-squares slope over the coordinate's range; "
-            "max_value_error is the worst case over that range.",
+            "An approximated axis follows a straight line through its exact value at the "
+            "coordinate's default, with the slope chosen by the approximation method "
+            "(least_squares: least-squares slope over the range; tangent: the function's slope "
+            "at the default, exact at the default pose); max_value_error is the worst case over "
+            "the coordinate's range.",
             "Wrapping is not modelled: muscles listed under wrapping_muscles are flagged "
             "(uses_wrapping) in the sidecar and their straight-line path differs from OpenSim's.",
         ],

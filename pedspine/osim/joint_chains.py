@@ -8,7 +8,8 @@ coordinate: ``value = multiplier * q + offset`` (SI). Coupled coordinates are co
 their independent coordinate here; locked coordinates and constant functions become fixed
 transforms. A function that is not affine in q (a spline, for instance the knee translations
 of Gait2354) cannot be a URDF joint: it is replaced by the straight line through its value at
-the coordinate's default, with the least-squares slope over the coordinate's range, and the
+the coordinate's default, with the least-squares slope over the range or (on request) the
+function's own slope there (its tangent, exact at the default pose), and the
 worst-case error of that replacement is measured and reported (never silently).
 """
 
@@ -71,20 +72,41 @@ def independent_of(name: str, couplers: dict[str, Coupler]) -> tuple[str, float,
     return name, a, b
 
 
+#: How a function that is not affine is replaced by a line (see :func:`fit_affine`).
+APPROXIMATIONS = ("least_squares", "tangent")
+
+
 def fit_affine(
-    func: fn.Function, a: float, b: float, q_range: tuple[float, float], q_anchor: float
+    func: fn.Function,
+    a: float,
+    b: float,
+    q_range: tuple[float, float],
+    q_anchor: float,
+    method: str = "least_squares",
 ) -> tuple[float, float, float, float]:
-    """Straight line through g(q_anchor) with least-squares slope, g(q) = func(a q + b).
+    """A line for g(q) = func(a q + b), through its exact value at q_anchor (the default):
+
+    * ``least_squares``: with the least-squares slope over ``q_range`` (smallest errors over
+      the whole range);
+    * ``tangent``: with g's slope at q_anchor (positions and moment arms exact at the default
+      pose, upright standing, where the reference paper's tasks are; errors grow away from it).
 
     Returns (slope, offset, max |g - line|, max |g' - slope|) over ``q_range``.
     """
+    if method not in APPROXIMATIONS:
+        from ..exceptions import InvalidValueError
+
+        raise InvalidValueError("approximation", method, f"one of {APPROXIMATIONS}")
     q = np.linspace(q_range[0], q_range[1], APPROXIMATION_SAMPLES)
     g = np.asarray(func.value(a * q + b))
     dg = a * np.asarray(func.derivative(a * q + b))
     g0 = float(func.value(a * q_anchor + b))
-    dq = q - q_anchor
-    denom = float(dq @ dq)
-    slope = float(dq @ (g - g0) / denom) if denom > 0 else 0.0
+    if method == "tangent":
+        slope = a * float(func.derivative(a * q_anchor + b))
+    else:
+        dq = q - q_anchor
+        denom = float(dq @ dq)
+        slope = float(dq @ (g - g0) / denom) if denom > 0 else 0.0
     offset = g0 - slope * q_anchor
     line = slope * q + offset
     return slope, offset, float(np.max(np.abs(g - line))), float(np.max(np.abs(dg - slope)))
@@ -95,6 +117,7 @@ def axis_steps(
     ax: TransformAxis,
     coordinates: dict[str, Coordinate],
     couplers: dict[str, Coupler],
+    method: str = "least_squares",
 ) -> tuple[Step, Approximation | None]:
     """The chain step of one transform axis, and its approximation if one was needed."""
     name = f"{joint.name}_{ax.name}"
@@ -112,7 +135,9 @@ def axis_steps(
     if lin is not None:
         slope, offset = lin[0] * a, lin[0] * b + lin[1]
     else:
-        slope, offset, err, derr = fit_affine(ax.function, a, b, coord.range_si, coord.default_si)
+        slope, offset, err, derr = fit_affine(
+            ax.function, a, b, coord.range_si, coord.default_si, method
+        )
         approx = Approximation(
             joint.name,
             ax.name,
@@ -136,11 +161,13 @@ def _with(step: Step, *, offset: float) -> Step:
     return Step(step.name, step.kind, step.axis, None, 0.0, offset, step.direct_coordinate)
 
 
-def joint_steps(joint: Joint, coordinates, couplers) -> tuple[list[Step], list[Approximation]]:
+def joint_steps(
+    joint: Joint, coordinates, couplers, method: str = "least_squares"
+) -> tuple[list[Step], list[Approximation]]:
     """The chain of a joint: its translations (parent-frame axes), then its rotations."""
     steps, approximations = [], []
     for ax in joint.translations + joint.rotations:
-        step, approx = axis_steps(joint, ax, coordinates, couplers)
+        step, approx = axis_steps(joint, ax, coordinates, couplers, method)
         steps.append(step)
         if approx is not None:
             approximations.append(approx)
