@@ -6,6 +6,7 @@ Used by the tests and the benchmarks, never by pedspine itself. Needs the ``open
 
 from __future__ import annotations
 
+import time
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -121,3 +122,108 @@ def euler_xyz_rate_matrix(angles_rad) -> np.ndarray:
     rx = rotation_about_axis(x, angles_rad[0])
     ry = rotation_about_axis(y, angles_rad[1])
     return np.column_stack([x, rx @ y, rx @ ry @ z])
+
+
+def write_coordinates_sto(
+    path: Path, values_si: Mapping[str, float], n_rows: int = 9, dt_s: float = 0.01
+) -> None:
+    """An OpenSim .sto that holds one pose still for ``n_rows`` frames (values in SI)."""
+    names = list(values_si)
+    lines = [
+        path.stem,
+        "version=1",
+        f"nRows={n_rows}",
+        f"nColumns={len(names) + 1}",
+        "inDegrees=no",
+        "endheader",
+        "\t".join(["time", *names]),
+    ]
+    for k in range(n_rows):
+        lines.append("\t".join([repr(k * dt_s), *(repr(float(values_si[n])) for n in names)]))
+    Path(path).write_text("\n".join(lines) + "\n")
+
+
+def static_optimization(
+    osim_path: str | Path,
+    poses_si: list[Mapping[str, float]],
+    out_dir,
+    *,
+    optimal_torque: float = 1.0,
+    point_actuators=(),
+    use_muscle_physiology: bool = True,
+    convergence: float = 1e-8,
+):
+    """OpenSim 4.6's StaticOptimization on held poses, with reserves equivalent to pedspine's.
+
+    Adds a CoordinateActuator (optimal force ``optimal_torque``, unbounded control) on every
+    unlocked, uncoupled coordinate, and for each ``(name, body, point_m, max_force_N)`` three
+    PointActuators along the ground axes (control in [-1, 1]). Each pose is held still for nine
+    frames and analysed at the middle one (zero speed and acceleration).
+
+    Returns (list of {actuator name: control}, list of seconds per pose).
+    """
+    osim = import_opensim()
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    model = osim.Model(str(osim_path))
+    coupled = set()
+    cset = model.getConstraintSet()
+    for i in range(cset.getSize()):
+        cc = osim.CoordinateCouplerConstraint.safeDownCast(cset.get(i))
+        if cc is not None:
+            coupled.add(cc.getDependentCoordinateName())
+    coords = model.getCoordinateSet()
+    for i in range(coords.getSize()):
+        c = coords.get(i)
+        if c.get_locked() or c.getName() in coupled:
+            continue
+        act = osim.CoordinateActuator(c.getName())
+        act.setName(f"reserve_{c.getName()}")
+        act.setOptimalForce(optimal_torque)
+        act.setMinControl(-1e12)
+        act.setMaxControl(1e12)
+        model.addForce(act)
+    for name, body, point, max_force in point_actuators:
+        for axis, direction in zip("xyz", np.eye(3), strict=True):
+            pa = osim.PointActuator(body)
+            pa.setName(f"{name}_{axis}")
+            pa.set_point(osim.Vec3(*map(float, point)))
+            pa.set_point_is_global(False)
+            pa.set_direction(osim.Vec3(*map(float, direction)))
+            pa.set_force_is_global(True)
+            pa.setOptimalForce(float(max_force))
+            pa.setMinControl(-1.0)
+            pa.setMaxControl(1.0)
+            model.addForce(pa)
+    model.finalizeConnections()
+    state = model.initSystem()
+    results, seconds = [], []
+    for k, pose in enumerate(poses_si):
+        sto = out_dir / f"pose_{k}.sto"
+        write_coordinates_sto(sto, pose)
+        tool = osim.AnalyzeTool()
+        tool.setName(f"pose_{k}")
+        tool.setModel(model)
+        tool.setCoordinatesFileName(str(sto))
+        tool.setLowpassCutoffFrequency(-1)
+        tool.setInitialTime(0.04)
+        tool.setFinalTime(0.04)
+        tool.setResultsDir(str(out_dir))
+        so = osim.StaticOptimization()
+        so.setStartTime(0.04)
+        so.setEndTime(0.04)
+        so.setUseMusclePhysiology(use_muscle_physiology)
+        so.setActivationExponent(2)
+        so.setConvergenceCriterion(convergence)
+        so.setMaxIterations(1000)
+        model.addAnalysis(so)
+        t0 = time.perf_counter()
+        tool.loadStatesFromFile(state)
+        tool.run()
+        seconds.append(time.perf_counter() - t0)
+        storage = so.getActivationStorage()
+        labels = storage.getColumnLabels()
+        row = storage.getStateVector(storage.getSize() - 1).getData()
+        results.append({labels.get(i + 1): row.get(i) for i in range(row.getSize())})
+        model.removeAnalysis(so, False)
+    return results, seconds

@@ -79,6 +79,8 @@ class MuscleSpec:
     optimal_fiber_length_m: float
     tendon_slack_length_m: float
     pennation_angle_at_optimal_rad: float
+    min_activation: float
+    max_activation: float
     properties: dict[str, float]
     uses_wrapping: bool
     wrap_objects: tuple[str, ...]
@@ -220,6 +222,8 @@ def from_dict(doc: dict[str, Any], path: str = "") -> Sidecar:
                 optimal_fiber_length_m=m["optimal_fiber_length_m"],
                 tendon_slack_length_m=m["tendon_slack_length_m"],
                 pennation_angle_at_optimal_rad=m["pennation_angle_at_optimal_rad"],
+                min_activation=m["min_activation"],
+                max_activation=m["max_activation"],
                 properties=dict(m["properties"]),
                 uses_wrapping=m["uses_wrapping"],
                 wrap_objects=tuple(m["wrap_objects"]),

@@ -215,6 +215,8 @@ def convert(model: OsimModel, urdf_name: str, approximation: str = "least_square
                 "optimal_fiber_length_m": m.optimal_fiber_length_m,
                 "tendon_slack_length_m": m.tendon_slack_length_m,
                 "pennation_angle_at_optimal_rad": m.pennation_angle_at_optimal_rad,
+                "min_activation": m.min_activation,
+                "max_activation": m.max_activation,
                 "properties": m.properties,
                 "uses_wrapping": bool(m.wrap_objects),
                 "wrap_objects": m.wrap_objects,

@@ -141,6 +141,8 @@ class Muscle:
     properties: dict[str, float]
     path: list[PathPoint]
     wrap_objects: list[str]
+    min_activation: float = 0.0
+    max_activation: float = 1.0
     groups: list[str] = field(default_factory=list)
 
 
@@ -666,7 +668,23 @@ class _Reader:
             properties=props,
             path=points,
             wrap_objects=wraps,
+            min_activation=self.activation_bounds(el)[0],
+            max_activation=self.activation_bounds(el)[1],
         )
+
+    def activation_bounds(self, el: ET.Element) -> tuple[float, float]:
+        """OpenSim's control bounds of a muscle, which its static optimisation uses as the
+        activation bounds: <min_control>/<max_control> when given, else the type's default
+        (OpenSim 4.6: 0.01 for Thelen2003 and Millard2012, whose minimum_activation also
+        bounds min_control from below; 0 for DeGrooteFregly2016), and 1."""
+        default = 0.0 if el.tag == "DeGrooteFregly2016Muscle" else 0.01
+        low = self.number(el, "min_control", default)
+        if el.tag != "DeGrooteFregly2016Muscle" and el.findtext("minimum_activation") is not None:
+            low = max(low, self.number(el, "minimum_activation"))
+        high = self.number(el, "max_control", 1.0)
+        if not 0.0 <= low <= high:
+            self.fail(f"activation bounds [{low}, {high}] are not within 0 <= min <= max", el)
+        return low, high
 
     def read_path_point(self, p: ET.Element, muscle: ET.Element, owner: str, coordinates):
         if p.tag not in ("PathPoint", "ConditionalPathPoint", "MovingPathPoint"):

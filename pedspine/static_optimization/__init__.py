@@ -80,6 +80,11 @@ class StaticOptimization:
                 for c in model.independent_coordinates
             ]
         )
+        muscles = model.sidecar.muscles
+        self._activation_bounds = (
+            np.array([m.min_activation for m in muscles]),
+            np.array([m.max_activation for m in muscles]),
+        )
         self._previous_x: np.ndarray | None = None
         self._data = model.pin_model.createData()
         self.last_timings_s: dict[str, float] = {}
@@ -123,6 +128,7 @@ class StaticOptimization:
             self.reserves.max_normalised,
             point_jac,
             np.array([pa.max_force_N for pa in self.point_actuators]),
+            self._activation_bounds,
         )
         self.last_timings_s = {
             "geometry": t1 - t0,

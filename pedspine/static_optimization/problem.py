@@ -5,7 +5,7 @@ Variables ``x = [a; e_r; e_p]``: muscle activations, normalised coordinate reser
 
     minimise    x' x   (= sum a^2 + sum (tau_r / tau_opt)^2 + sum (f / f_max)^2)
     subject to  [R' diag(F) | diag(tau_opt) | J_p' diag(f_max)] x = tau_ID
-                0 <= a <= 1,  |e_r| <= reserve bound,  |e_p| <= 1
+                a_min <= a <= a_max,  |e_r| <= reserve bound,  |e_p| <= 1
 
 with R the moment arms (muscles x coordinates), F the muscle capacities (N), J_p the point
 Jacobians of the point actuators (ground axes x coordinates) and tau_ID the generalised forces
@@ -54,6 +54,7 @@ def build_problem(
     reserve_bound: float,
     point_jacobians: np.ndarray,
     point_max_force_N: np.ndarray,
+    activation_bounds: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> StaticOptimizationProblem:
     """Assemble the QP (all arrays in ``model.independent_coordinates`` column order).
 
@@ -65,6 +66,8 @@ def build_problem(
         reserve_bound: bound on |tau_r / tau_opt| (``inf`` for none).
         point_jacobians: (n_points, 3, n_coordinates) point Jacobians in ground axes.
         point_max_force_N: (n_points,) force bound of each point actuator.
+        activation_bounds: (lower, upper) per muscle; default [0, 1]. OpenSim's static
+            optimisation bounds each muscle by its min/max control (0.01 for Thelen2003).
     """
     n_m, n_c = moment_arms.shape
     muscles = (moment_arms.T @ sp.diags(capacity_N)).tocsc()
@@ -74,8 +77,9 @@ def build_problem(
     points = sp.csc_matrix(jp * np.repeat(point_max_force_N, 3)[None, :])
     A = sp.hstack([muscles, reserves, points], format="csc")
     bound = UNBOUNDED if not np.isfinite(reserve_bound) else reserve_bound
-    lower = np.concatenate([np.zeros(n_m), np.full(n_c, -bound), -np.ones(3 * n_p)])
-    upper = np.concatenate([np.ones(n_m), np.full(n_c, bound), np.ones(3 * n_p)])
+    a_low, a_high = activation_bounds or (np.zeros(n_m), np.ones(n_m))
+    lower = np.concatenate([a_low, np.full(n_c, -bound), -np.ones(3 * n_p)])
+    upper = np.concatenate([a_high, np.full(n_c, bound), np.ones(3 * n_p)])
     return StaticOptimizationProblem(
         A, np.asarray(tau_required, dtype=float), lower, upper, n_m, n_c, 3 * n_p
     )

@@ -53,7 +53,7 @@ class StaticOptimizationResult:
         return self.status == "solved"
 
     def check(self, residual_tol: float = RESIDUAL_TOL, bound_tol: float = BOUND_TOL) -> list[str]:
-        """Problems with this result (empty when it solved, balances and respects bounds)."""
+        """Problems with this result (empty when it solved, balances and keeps a in [0, 1])."""
         problems = []
         if not self.solved:
             problems.append(f"status {self.status}")
