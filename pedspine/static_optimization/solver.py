@@ -68,6 +68,10 @@ class QPSolver:
     def __init__(
         self, backend: str = "auto", *, eps_abs: float = EPS_ABS, max_iter: int = MAX_ITER
     ):
+        if backend not in BACKENDS:
+            from ..exceptions import InvalidValueError
+
+            raise InvalidValueError("backend", backend, f"one of {BACKENDS}")
         self.backend = backend
         self.eps_abs = eps_abs
         self.max_iter = max_iter

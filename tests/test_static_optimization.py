@@ -1,0 +1,186 @@
+"""Static optimisation: equilibrium, optimality (KKT, independently of ProxQP), backends,
+OpenSim's StaticOptimization, unsolvable problems and bad input."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from conftest import requires_opensim
+
+from pedspine.exceptions import InvalidValueError, UnknownNameError
+from pedspine.loads import HeldMass, PointForce
+from pedspine.model import Model
+from pedspine.static_optimization import CoordinateReserves, PointActuator, StaticOptimization
+
+FLOOR = [
+    PointActuator("floor_r", "calcn_r", (0.05, -0.02, 0.0)),
+    PointActuator("floor_l", "calcn_l", (0.05, -0.02, 0.0)),
+]
+KKT_TOL = 1e-5
+BOUND_TOL = 1e-7
+#: OpenSim agreement bar of the issue: max |da| below 0.02 on Gait2354.
+OPENSIM_ACTIVATION_TOL = 0.02
+
+
+@pytest.fixture(scope="module")
+def gait():
+    return Model.shipped("gait2354_simbody")
+
+
+@pytest.fixture(scope="module")
+def gait_so(gait):
+    return StaticOptimization(gait, point_actuators=FLOOR)
+
+
+POSES_DEG = [
+    {},
+    {"hip_flexion_r": 20, "hip_flexion_l": 20, "lumbar_extension": -10},
+    {"ankle_angle_r": 10, "lumbar_bending": 5},
+]
+
+
+def kkt_violation(problem, x) -> float:
+    """Largest violation of the KKT conditions of min x'x s.t. Ax = b, l <= x <= u, with the
+    equality multipliers fitted on the variables strictly inside their bounds."""
+    a, b, lo, hi = problem.A.toarray(), problem.b, problem.lower, problem.upper
+    free = (x > lo + 1e-6) & (x < hi - 1e-6)
+    lam, *_ = np.linalg.lstsq(a[:, free].T, 2 * x[free], rcond=None)
+    grad = 2 * x - a.T @ lam
+    worst = np.abs(grad[free]).max(initial=0.0)
+    at_low = ~free & (np.abs(x - lo) <= 1e-6)
+    at_high = ~free & ~at_low
+    worst = max(worst, np.max(-grad[at_low], initial=0.0), np.max(grad[at_high], initial=0.0))
+    return max(worst, np.abs(a @ x - b).max())
+
+
+@pytest.mark.parametrize("pose", range(len(POSES_DEG)))
+def test_solution_balances_and_is_optimal(gait, gait_so, pose):
+    q = gait.pose(POSES_DEG[pose])
+    loads = [HeldMass("pelvis", (0.1, 0.2, 0.0), 5.0)] if pose == 2 else []
+    problem, _ = gait_so.build(q, loads)
+    result = gait_so.solve(q, loads)
+    assert result.check() == [], f"gait2354 pose {POSES_DEG[pose]}: {result.check()}"
+    x = np.concatenate(
+        [result.activations, result.reserve_torques, (result.point_actuator_forces_N / 1e4).ravel()]
+    )
+    assert kkt_violation(problem, x) < KKT_TOL, f"gait2354 pose {POSES_DEG[pose]}: not optimal"
+    assert np.all(result.activations >= 0.01 - BOUND_TOL), "below OpenSim's min control 0.01"
+    # muscles + reserves + point actuators produce what inverse dynamics asked for
+    total = np.asarray(problem.A @ x).ravel()
+    assert np.allclose(total, result.tau_required, atol=1e-6), f"pose {POSES_DEG[pose]}"
+    # the floor carries the body weight (vertical force), the rest is small
+    weight = gait.total_mass_kg() * 9.80665 + (5.0 * 9.80665 if pose == 2 else 0)
+    floor_y = result.point_actuator_forces_N[:, 1].sum() + result.reserve("pelvis_ty")
+    assert floor_y == pytest.approx(weight, rel=1e-6), f"pose {POSES_DEG[pose]}"
+
+
+def test_dense_and_sparse_backends_agree(gait):
+    q = gait.pose(POSES_DEG[1])
+    results = {
+        b: StaticOptimization(gait, point_actuators=FLOOR, backend=b).solve(q)
+        for b in ("dense", "sparse")
+    }
+    assert results["dense"].backend == "dense" and results["sparse"].backend == "sparse"
+    assert np.allclose(results["dense"].activations, results["sparse"].activations, atol=1e-5)
+    assert results["dense"].cost == pytest.approx(results["sparse"].cost, rel=1e-6)
+
+
+def test_cyclist_without_physiology_solves(tmp_path):
+    model = Model.shipped("cyclistFullBodyMuscle")
+    so = StaticOptimization(model, point_actuators=FLOOR, use_muscle_physiology=False)
+    result = so.solve(model.pose(hip_flexion_r=10, L3_L4_FE=-5))
+    assert result.check() == [], result.check()
+    assert len(result.activations) == 520 and result.backend == "sparse"
+
+
+@requires_opensim
+@pytest.mark.opensim
+def test_activations_match_opensim_static_optimization(tmp_path):
+    """OpenSim 4.6's StaticOptimization (AnalyzeTool, same reserves and floor actuators) on the
+    Gait2354 model imported with tangent knee approximations (exact at straight knees)."""
+    from conftest import source_model
+
+    from pedspine.opensim_peer import static_optimization
+    from pedspine.osim import import_osim
+
+    osim_path = source_model("gait2354_simbody")
+    model = Model.load(import_osim(osim_path, tmp_path / "m", approximation="tangent").sidecar_path)
+    so = StaticOptimization(model, point_actuators=FLOOR)
+    poses = [model.pose(p) for p in POSES_DEG]
+    theirs, _ = static_optimization(
+        osim_path,
+        [model.coordinate_values(q) for q in poses],
+        tmp_path / "so",
+        point_actuators=[(p.name, p.body, p.point_m, p.max_force_N) for p in FLOOR],
+    )
+    for k, q in enumerate(poses):
+        ours = so.solve(q)
+        da = np.array([ours.activation(m) - theirs[k][m] for m in ours.muscle_names])
+        worst = int(np.argmax(np.abs(da)))
+        assert abs(da[worst]) < OPENSIM_ACTIVATION_TOL, (
+            f"gait2354 pose {POSES_DEG[k]}: {ours.muscle_names[worst]} {ours.activations[worst]}"
+            f" vs OpenSim {theirs[k][ours.muscle_names[worst]]}"
+        )
+
+
+def test_unsolvable_problem_returns_a_status_instead_of_raising(gait):
+    """Bounded weak reserves, no floor: the weight cannot be carried."""
+    so = StaticOptimization(gait, reserves=CoordinateReserves(max_normalised=1.0), max_iter=200)
+    result = so.solve(gait.pose())
+    assert not result.solved and result.status != "solved"
+    assert result.residual_norm > 1.0
+    assert result.check(), "an unsolved result must report its problems"
+
+
+def test_sequence_is_warm_started_and_yields_as_it_goes(gait):
+    so = StaticOptimization(gait, point_actuators=FLOOR)
+    frames = [gait.pose(hip_flexion_r=x) for x in (0, 5, 10)]
+
+    def frames_then_failure():
+        yield from frames[:2]
+        raise RuntimeError("capture lost")
+
+    done = []
+    with pytest.raises(RuntimeError, match="capture lost"):
+        for result in so.iter_solve(frames_then_failure()):
+            done.append(result)
+    assert len(done) == 2 and all(r.solved for r in done), "finished frames must be kept"
+    results = so.solve_sequence([(frames[2], [PointForce("torso", (0, 0.3, 0), (20, 0, 0))])])
+    assert results[0].solved
+
+
+def test_result_table(gait_so, gait):
+    result = gait_so.solve(gait.pose())
+    df = result.to_dataframe()
+    assert len(df) == 54 + 23 + 6
+    assert set(df["kind"]) == {"muscle", "reserve", "point_actuator"}
+    assert df.attrs["status"] == "solved"
+    muscles = df[df["kind"] == "muscle"]
+    assert np.allclose(muscles["value"], result.activations * result.capacity_N)
+
+
+def test_bad_input_is_rejected_before_solving(gait):
+    with pytest.raises(UnknownNameError, match="calcn_r"):
+        StaticOptimization(gait, point_actuators=[PointActuator("x", "calcn_right", (0, 0, 0))])
+    with pytest.raises(UnknownNameError, match="hip_flexion_r"):
+        StaticOptimization(gait, reserves=CoordinateReserves(per_coordinate={"hip_flex_r": 5.0}))
+    with pytest.raises(InvalidValueError, match="optimal torque"):
+        CoordinateReserves(optimal_torque=0.0)
+    so = StaticOptimization(gait, point_actuators=FLOOR)
+    q = gait.pose()
+    bad = q.copy()
+    bad[0] = math.nan
+    with pytest.raises(InvalidValueError, match="q"):
+        so.solve(bad)
+    with pytest.raises(InvalidValueError, match="shape"):
+        so.solve(q, velocity=np.zeros(3))
+    with pytest.raises(UnknownNameError, match="torso"):
+        so.solve(q, [PointForce("torsoo", (0, 0, 0), (1, 0, 0))])
+    with pytest.raises(InvalidValueError, match="3 numbers"):
+        PointForce("torso", (0, 0), (1, 0, 0))
+    with pytest.raises(InvalidValueError, match="finite"):
+        HeldMass("torso", (0, 0, 0), math.inf)
+    with pytest.raises(InvalidValueError, match="backend"):
+        StaticOptimization(gait, backend="cvxpy")
