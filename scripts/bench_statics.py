@@ -1,0 +1,197 @@
+"""Benchmark: static optimisation per pose, pedspine beside OpenSim 4.6's StaticOptimization.
+
+On Gait2354 (imported with tangent knee approximations, exact at straight knees) and the
+cyclist model (520 muscles, 115 degrees of freedom; max isometric force as capacity, since
+Millard2012 physiology is not implemented, and the same for OpenSim), over the same static
+poses, with the same reserves (1 N·m per coordinate) and floor point actuators (10 kN):
+
+* pedspine per-pose time, split into moment arms (+ capacities), inverse dynamics, QP assembly
+  and the QP (dense and sparse ProxQP backends, both measured);
+* OpenSim's StaticOptimization (AnalyzeTool on each held pose) per-pose time, and the ratio;
+* activation agreement where both converge: max |a_pedspine - a_OpenSim|.
+
+Prints the figures and writes them to ``--csv`` (default ``out/bench_statics.csv``).
+
+    python scripts/bench_statics.py [--repeat N] [--opensim-poses-cyclist K] [--csv PATH]
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+SHARED = REPO.parent / "shared" / "models"
+POSES_DEG = [
+    {},
+    {"hip_flexion_r": 20, "hip_flexion_l": 20},
+    {"hip_flexion_r": 30, "hip_flexion_l": 30, "ankle_angle_r": 5, "ankle_angle_l": 5},
+    {"hip_adduction_r": 5, "hip_rotation_l": -10},
+    {"ankle_angle_r": 10, "ankle_angle_l": -5},
+]
+TARGET_MS = 5.0
+TARGET_DA = 0.02
+
+
+def floor_actuators():
+    from pedspine.static_optimization import PointActuator
+
+    return [
+        PointActuator("floor_r", "calcn_r", (0.05, -0.02, 0.0)),
+        PointActuator("floor_l", "calcn_l", (0.05, -0.02, 0.0)),
+    ]
+
+
+def time_pedspine(model, poses, physiology: bool, backend: str, repeat: int):
+    from pedspine.static_optimization import StaticOptimization
+
+    so = StaticOptimization(
+        model, point_actuators=floor_actuators(), use_muscle_physiology=physiology, backend=backend
+    )
+    timings = {"geometry": [], "inverse_dynamics": [], "build_qp": [], "qp": [], "total": []}
+    results = []
+    for _ in range(repeat):
+        results = []
+        for q in poses:
+            t0 = time.perf_counter()
+            results.append(so.solve(q))
+            timings["total"].append(time.perf_counter() - t0)
+            for k, v in so.last_timings_s.items():
+                timings[k].append(v)
+    return results, {k: 1e3 * statistics.median(v) for k, v in timings.items()}
+
+
+def bench_model(label, model, osim_path, physiology, repeat, n_opensim, tmp):
+    from pedspine.opensim_peer import import_opensim, static_optimization
+
+    poses = [model.pose({k: v for k, v in p.items() if k in model.coordinates}) for p in POSES_DEG]
+    rows = []
+    best = None
+    for backend in ("dense", "sparse"):
+        results, ms = time_pedspine(model, poses, physiology, backend, repeat)
+        solved = sum(r.solved for r in results)
+        print(
+            f"{label} pedspine [{backend}]: median per pose {ms['total']:.2f} ms (moment arms "
+            f"{ms['geometry']:.2f}, inverse dynamics {ms['inverse_dynamics']:.2f}, QP build "
+            f"{ms['build_qp']:.2f}, QP {ms['qp']:.2f}); {solved}/{len(poses)} solved"
+        )
+        row = {
+            "model": label,
+            "backend": backend,
+            **{f"{k}_ms": round(v, 4) for k, v in ms.items()},
+            "solved": solved,
+            "poses": len(poses),
+        }
+        rows.append(row)
+        if best is None or ms["total"] < best[1]["total"]:
+            best = (results, ms, backend)
+    results, ms, backend = best
+    print(
+        f"{label}: faster backend {backend}; target median < {TARGET_MS} ms: "
+        f"{'met' if ms['total'] < TARGET_MS else 'NOT met'}"
+    )
+    try:
+        import_opensim()
+    except ImportError as exc:
+        print(f"{label}: OpenSim peer not measured ({exc})")
+        return rows
+    k = min(n_opensim, len(poses))
+    pas = [(p.name, p.body, p.point_m, p.max_force_N) for p in floor_actuators()]
+    theirs, seconds = static_optimization(
+        osim_path,
+        [model.coordinate_values(q) for q in poses[:k]],
+        Path(tmp) / label,
+        point_actuators=pas,
+        use_muscle_physiology=physiology,
+    )
+    da_all, da_plain = [], []
+    wrapping = {m.name for m in model.sidecar.muscles if m.uses_wrapping}
+    for ours, th in zip(results[:k], theirs, strict=True):
+        if not ours.solved:
+            continue
+        for name, a in zip(ours.muscle_names, ours.activations, strict=True):
+            d = abs(a - th[name])
+            da_all.append(d)
+            if name not in wrapping:
+                da_plain.append(d)
+    osim_ms = 1e3 * statistics.median(seconds)
+    ratio = osim_ms / ms["total"]
+    print(
+        f"{label} OpenSim StaticOptimization: median per pose {osim_ms:.0f} ms over {k} "
+        f"poses; pedspine is {ratio:.0f}x faster"
+    )
+    print(
+        f"{label} agreement: max |da| = {max(da_all):.2g} (all muscles), "
+        f"{max(da_plain):.2g} (muscles without wrapping); target < {TARGET_DA}"
+    )
+    for row in rows:
+        row.update(
+            {
+                "opensim_ms": round(osim_ms, 1),
+                "opensim_poses": k,
+                "speedup_vs_opensim": round(osim_ms / row["total_ms"], 1),
+                "max_abs_da_all": max(da_all),
+                "max_abs_da_no_wrapping": max(da_plain),
+            }
+        )
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    from pedspine.model import Model
+    from pedspine.osim import import_osim
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument(
+        "--opensim-poses-cyclist",
+        type=int,
+        default=1,
+        help="poses OpenSim solves on the cyclist model (about 2 min each here)",
+    )
+    parser.add_argument(
+        "--models", nargs="+", default=["gait2354", "cyclist"], choices=["gait2354", "cyclist"]
+    )
+    parser.add_argument("--csv", type=Path, default=REPO / "out" / "bench_statics.csv")
+    parser.add_argument("--shared", type=Path, default=SHARED)
+    args = parser.parse_args(argv)
+    gait_osim = args.shared / "gait2354_simbody.osim"
+    cyclist_osim = args.shared / "cyclistFullBodyMuscle.osim"
+    if not (gait_osim.is_file() and cyclist_osim.is_file()):
+        print(f"error: source models not found in {args.shared}", file=sys.stderr)
+        return 2
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        if "gait2354" in args.models:
+            gait = Model.load(
+                import_osim(gait_osim, Path(tmp) / "gait", approximation="tangent").sidecar_path
+            )
+            rows += bench_model("gait2354", gait, gait_osim, True, args.repeat, len(POSES_DEG), tmp)
+        if "cyclist" in args.models:
+            cyclist = Model.shipped("cyclistFullBodyMuscle")
+            rows += bench_model(
+                "cyclist",
+                cyclist,
+                cyclist_osim,
+                False,
+                args.repeat,
+                args.opensim_poses_cyclist,
+                tmp,
+            )
+    args.csv.parent.mkdir(parents=True, exist_ok=True)
+    with args.csv.open("w", newline="") as fh:
+        fields = sorted({k for r in rows for k in r}, key=lambda k: (k != "model", k))
+        writer = csv.DictWriter(fh, fieldnames=fields)
+        writer.writeheader()
+        writer.writerows(rows)
+    print(f"wrote {args.csv}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

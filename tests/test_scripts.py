@@ -1,0 +1,52 @@
+"""The scripts under scripts/ are importable and run (on small settings)."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+
+import pytest
+from conftest import HAVE_OPENSIM, REPO, SHARED_MODELS
+
+
+def load_script(name):
+    spec = importlib.util.spec_from_file_location(name, REPO / "scripts" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+pytestmark = pytest.mark.skipif(
+    not SHARED_MODELS.is_dir(), reason=f"the source models are not at {SHARED_MODELS}"
+)
+
+
+def test_import_shared_models_main_job(tmp_path, capsys):
+    script = load_script("import_shared_models")
+    assert script.main(["--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "cyclistFullBodyMuscle: Pinocchio nq=115, 520 muscles" in out
+    assert (tmp_path / "cyclistFullBodyMuscle" / "LICENSE").is_file()
+    report = json.loads(
+        (tmp_path / "gait2354_simbody" / "gait2354_simbody.import_report.json").read_text()
+    )
+    assert report["counts"]["muscles"] == 54
+
+
+def test_bench_import_prints_its_figures(capsys):
+    assert load_script("bench_import").main(["--repeat", "1"]) == 0
+    assert "pedspine import of cyclistFullBodyMuscle.osim: median" in capsys.readouterr().out
+
+
+@pytest.mark.skipif(not HAVE_OPENSIM, reason="the opensim wheel is not installed")
+def test_bench_statics_on_gait2354(tmp_path, capsys):
+    csv_path = tmp_path / "bench.csv"
+    assert (
+        load_script("bench_statics").main(
+            ["--models", "gait2354", "--repeat", "1", "--csv", str(csv_path)]
+        )
+        == 0
+    )
+    out = capsys.readouterr().out
+    assert "gait2354 agreement: max |da|" in out and "faster" in out
+    assert csv_path.read_text().startswith("model,")
