@@ -155,7 +155,8 @@ def static_optimization(
 ):
     """OpenSim 4.6's StaticOptimization on held poses, with reserves equivalent to pedspine's.
 
-    Adds a CoordinateActuator (optimal force ``optimal_torque``, unbounded control) on every
+    Removes every force that is not a muscle (pedspine imports only muscles), then adds a
+    CoordinateActuator (optimal force ``optimal_torque``, unbounded control) on every
     unlocked, uncoupled coordinate, and for each ``(name, body, point_m, max_force_N)`` three
     PointActuators along the ground axes (control in [-1, 1]). Each pose is held still for nine
     frames and analysed at the middle one (zero speed and acceleration).
@@ -166,6 +167,11 @@ def static_optimization(
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     model = osim.Model(str(osim_path))
+    # only muscles: pedspine does not import other actuators (its reserves stand in for them)
+    forces = model.updForceSet()
+    for i in reversed(range(forces.getSize())):
+        if osim.Muscle.safeDownCast(forces.get(i)) is None:
+            forces.remove(i)
     coupled = set()
     cset = model.getConstraintSet()
     for i in range(cset.getSize()):
