@@ -19,7 +19,7 @@ SHARED_REASON = f"the source models are not present at {SHARED_MODELS}"
 def source_model(name: str) -> Path:
     path = SHARED_MODELS / f"{name}.osim"
     if not path.is_file():
-        pytest.skip(SHARED_REASON)
+        pytest.skip(reason=SHARED_REASON)
     return path
 
 

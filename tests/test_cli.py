@@ -37,10 +37,10 @@ def test_bad_input_exits_2_with_the_reason(tmp_path, capsys):
     assert not (tmp_path / "out").exists()
 
 
-@pytest.mark.skipif(
-    shutil.which("pedspine") is None,
-    reason="the pedspine console script is not installed (pip install -e .)",
-)
+NO_SCRIPT = "the pedspine console script is not installed (pip install -e .)"
+
+
+@pytest.mark.skipif(shutil.which("pedspine") is None, reason=NO_SCRIPT)
 def test_console_script_is_installed(tmp_path):
     model = tmp_path / "syn.osim"
     model.write_text(synthetic_osim_text())

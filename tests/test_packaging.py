@@ -27,11 +27,11 @@ print("OK", m.pin_model.nq, len(m.sidecar.muscles), sorted(data.shipped_models()
 """
 
 
+NO_HATCHLING = "hatchling (the build backend, in the [test] extra) is not installed"
+
+
 @pytest.mark.slow
-@pytest.mark.skipif(
-    importlib.util.find_spec("hatchling") is None,
-    reason="hatchling (the build backend, in the [test] extra) is not installed",
-)
+@pytest.mark.skipif(importlib.util.find_spec("hatchling") is None, reason=NO_HATCHLING)
 def test_wheel_installs_and_loads_a_shipped_model(tmp_path):
     dist = tmp_path / "dist"
     build = subprocess.run(

@@ -16,9 +16,8 @@ def load_script(name):
     return module
 
 
-pytestmark = pytest.mark.skipif(
-    not SHARED_MODELS.is_dir(), reason=f"the source models are not at {SHARED_MODELS}"
-)
+NO_SHARED = f"the source models are not at {SHARED_MODELS}"
+pytestmark = pytest.mark.skipif(not SHARED_MODELS.is_dir(), reason=NO_SHARED)
 
 
 def test_import_shared_models_main_job(tmp_path, capsys):
