@@ -19,7 +19,6 @@ from .exceptions import (
     SidecarError,
     UnknownNameError,
     UnsupportedElementError,
-    UnsupportedModelError,
 )
 from .model import Model
 
@@ -32,6 +31,5 @@ __all__ = [
     "SidecarError",
     "UnknownNameError",
     "UnsupportedElementError",
-    "UnsupportedModelError",
     "__version__",
 ]

@@ -96,7 +96,3 @@ class SidecarError(PedspineError):
 
 class ModelMismatchError(PedspineError):
     """URDF and sidecar disagree (a joint or link the sidecar names is missing)."""
-
-
-class UnsupportedModelError(PedspineError):
-    """The model uses a feature that the requested computation does not support."""

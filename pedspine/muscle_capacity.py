@@ -6,16 +6,19 @@ thickness (``l_f sin(alpha) = l_0 sin(alpha_0)``), the active force-length curve
 muscle's own type at zero velocity, projected on the tendon:
 ``F = F_0 * f_L(l_f / l_0) * cos(alpha)``. Passive fibre forces are left out, as OpenSim's
 static optimisation leaves them out. Without physiology the capacity is plain ``F_0``.
-One exception follows OpenSim 4.6 to the letter: for DeGrooteFregly2016Muscle it reports the
-active force along the fibre (without the cos(alpha) projection), and so does pedspine.
+One exception follows OpenSim 4.6 to the letter: for DeGrooteFregly2016Muscle and
+Millard2012EquilibriumMuscle it reports the active force along the fibre (without the
+cos(alpha) projection), and so does pedspine.
 
 Active force-length curves (normalised fibre length -> multiplier):
 
 * Thelen2003Muscle: ``exp(-(l - 1)^2 / KshapeActive)`` (Thelen 2003).
 * DeGrooteFregly2016Muscle: the sum of three Gaussians of De Groote et al. (2016), widened by
   ``active_force_width_scale``.
-* Millard2012EquilibriumMuscle: its quintic Bezier curve is not implemented yet; asking for
-  physiology on such a muscle raises :class:`~pedspine.exceptions.UnsupportedModelError`.
+* Millard2012EquilibriumMuscle: Millard et al. (2013)'s active force-length curve, five
+  C-shaped quintic Bezier sections through the points its ActiveForceLengthCurve parameters
+  place (min/transition/max active length, shallow ascending slope, minimum value; curviness 1),
+  as OpenSim 4.6 builds it (tests compare it with ActiveForceLengthCurve.calcValue).
 """
 
 from __future__ import annotations
@@ -24,7 +27,6 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .exceptions import UnsupportedModelError
 from .sidecar import MuscleSpec
 
 #: Shape factor of Thelen's active force-length Gaussian when a model does not state it
@@ -50,6 +52,100 @@ def thelen_active_force_length(norm_length: np.ndarray, kshape: np.ndarray) -> n
     return np.exp(-((norm_length - 1.0) ** 2) / kshape)
 
 
+#: OpenSim's ActiveForceLengthCurve defaults (Millard et al. 2013), used when a Millard2012
+#: muscle does not state them.
+MILLARD_ACTIVE_DEFAULTS = {
+    "active_force_length_min_norm_active_fiber_length": 0.4441,
+    "active_force_length_transition_norm_fiber_length": 0.73,
+    "active_force_length_max_norm_active_fiber_length": 1.8123,
+    "active_force_length_shallow_ascending_slope": 0.8616,
+    "active_force_length_minimum_value": 0.1,
+}
+_BINOMIAL_5 = np.array([1.0, 5.0, 10.0, 10.0, 5.0, 1.0])
+
+
+def _corner_points(x0, y0, dydx0, x1, y1, dydx1, c):
+    """Control points (x, y) of a C-shaped quintic Bezier from (x0, y0) with slope dydx0 to
+    (x1, y1) with slope dydx1: the inner points slide a fraction c towards the tangents'
+    intersection, doubled so the end slopes are exact."""
+    if abs(dydx0 - dydx1) > np.sqrt(np.finfo(float).eps):
+        xc = (y1 - y0 - x1 * dydx1 + x0 * dydx0) / (dydx0 - dydx1)
+    else:
+        xc = 0.5 * (x0 + x1)
+    yc = (xc - x1) * dydx1 + y1
+    xa, ya = x0 + c * (xc - x0), y0 + c * (yc - y0)
+    xb, yb = x1 + c * (xc - x1), y1 + c * (yc - y1)
+    return np.array([x0, xa, xa, xb, xb, x1]), np.array([y0, ya, ya, yb, yb, y1])
+
+
+def _bezier(u: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Quintic Bezier at parameters u (n,) with per-row control points (n, 6)."""
+    k = np.arange(6)
+    basis = _BINOMIAL_5 * u[:, None] ** k * (1.0 - u[:, None]) ** (5 - k)
+    return np.sum(basis * points, axis=1)
+
+
+class MillardActiveForceLength:
+    """Millard et al. (2013) active force-length curve (OpenSim's ActiveForceLengthCurve)."""
+
+    BISECTIONS = 60  # u to 1e-18: far below double precision of the curve
+
+    def __init__(
+        self,
+        min_length: float,
+        transition_length: float,
+        max_length: float,
+        shallow_slope: float,
+        minimum_value: float,
+    ):
+        x0, x1, x2, x3, ylow, dydx = (
+            min_length,
+            transition_length,
+            1.0,
+            max_length,
+            minimum_value,
+            shallow_slope,
+        )
+        c = 0.1 + 0.8 * 1.0  # curviness 1, scaled as OpenSim scales it
+        x_delta = 0.05 * x2
+        xs = x2 - x_delta
+        y1 = 1.0 - dydx * (xs - x1)
+        dydx01 = 1.25 * y1 / (x1 - x0)
+        x01, y01 = x0 + 0.5 * (x1 - x0), 0.5 * y1
+        x1s, y1s = x1 + 0.5 * (xs - x1), y1 + 0.5 * (1.0 - y1)
+        x23 = (x2 + x_delta) + 0.5 * (x3 - (x2 + x_delta))
+        dydx23 = -1.0 / ((x3 - x_delta) - (x2 + x_delta))
+        sections = [
+            _corner_points(x0, ylow, 0.0, x01, y01, dydx01, c),
+            _corner_points(x01, y01, dydx01, x1s, y1s, dydx, c),
+            _corner_points(x1s, y1s, dydx, x2, 1.0, 0.0, c),
+            _corner_points(x2, 1.0, 0.0, x23, 0.5, dydx23, c),
+            _corner_points(x23, 0.5, dydx23, x3, ylow, 0.0, c),
+        ]
+        self.x_points = np.array([s[0] for s in sections])  # (5, 6)
+        self.y_points = np.array([s[1] for s in sections])
+        self.x_range = (x0, x3)
+        self.minimum_value = ylow
+
+    def __call__(self, norm_length: np.ndarray) -> np.ndarray:
+        x = np.atleast_1d(np.asarray(norm_length, dtype=float))
+        out = np.full_like(x, self.minimum_value)
+        inside = (x > self.x_range[0]) & (x < self.x_range[1])
+        if not np.any(inside):
+            return out
+        xi = x[inside]
+        section = np.clip(np.searchsorted(self.x_points[:, 5], xi), 0, 4)
+        px, py = self.x_points[section], self.y_points[section]
+        lo, hi = np.zeros_like(xi), np.ones_like(xi)
+        for _ in range(self.BISECTIONS):  # x(u) increases on every section
+            mid = 0.5 * (lo + hi)
+            below = _bezier(mid, px) < xi
+            lo = np.where(below, mid, lo)
+            hi = np.where(below, hi, mid)
+        out[inside] = _bezier(0.5 * (lo + hi), py)
+        return out
+
+
 def de_groote_active_force_length(norm_length: np.ndarray, width_scale: np.ndarray) -> np.ndarray:
     x = (norm_length - 1.0) / width_scale + 1.0
     out = np.zeros_like(x)
@@ -71,13 +167,17 @@ class MuscleCapacity:
         types = [m.type for m in muscles]
         self._thelen = np.array([t == "Thelen2003Muscle" for t in types])
         self._degroote = np.array([t == "DeGrooteFregly2016Muscle" for t in types])
-        millard = [m.name for m in muscles if m.type == "Millard2012EquilibriumMuscle"]
-        if use_muscle_physiology and millard:
-            raise UnsupportedModelError(
-                f"muscle physiology is not implemented for Millard2012EquilibriumMuscle "
-                f"({len(millard)} muscles, e.g. {millard[0]!r}); use use_muscle_physiology=False "
-                "(capacity = max isometric force) for models with these muscles"
-            )
+        # one Millard curve per distinct parameter set (models mostly share OpenSim's defaults)
+        keys = [
+            tuple(m.properties.get(k, v) for k, v in MILLARD_ACTIVE_DEFAULTS.items())
+            if m.type == "Millard2012EquilibriumMuscle"
+            else None
+            for m in muscles
+        ]
+        self._millard_groups = [
+            (np.array([k == key for k in keys]), MillardActiveForceLength(*key))
+            for key in sorted({k for k in keys if k is not None})
+        ]
         self._kshape = np.array(
             [m.properties.get("KshapeActive", THELEN_KSHAPE_ACTIVE_DEFAULT) for m in muscles]
         )
@@ -102,11 +202,13 @@ class MuscleCapacity:
             norm[self._thelen], self._kshape[self._thelen]
         )
         fl[self._thelen & (cos_alpha < THELEN_MIN_COS_PENNATION)] = 0.0
+        for members, curve in self._millard_groups:
+            fl[members] = curve(norm[members])
         lo, hi = DE_GROOTE_NORM_FIBER_LENGTH_RANGE
         fl[self._degroote] = de_groote_active_force_length(
             np.clip(norm[self._degroote], lo, hi), self._width[self._degroote]
         )
-        # OpenSim 4.6's DeGrooteFregly2016Muscle reports its active force along the fibre
-        # (no cos(alpha)) to static optimisation; pedspine does the same to match it.
-        projection = np.where(self._degroote, 1.0, cos_alpha)
+        # OpenSim 4.6's DeGrooteFregly2016 and Millard2012 muscles report their active force
+        # along the fibre (no cos(alpha)) to static optimisation; pedspine does the same.
+        projection = np.where(self._thelen, cos_alpha, 1.0)
         return self.f0_N * fl * projection

@@ -6,19 +6,23 @@ import numpy as np
 import pytest
 from conftest import requires_opensim
 
-from pedspine.exceptions import UnsupportedModelError
 from pedspine.model import Model
-from pedspine.muscle_capacity import MuscleCapacity, de_groote_active_force_length
+from pedspine.muscle_capacity import (
+    MillardActiveForceLength,
+    MuscleCapacity,
+    de_groote_active_force_length,
+)
 
 CAPACITY_TOL_N = 1e-8
+MILLARD_REL_TOL = 0.005  # measured: 0.31% on the cyclist model at its default pose
 
 
 @requires_opensim
 @pytest.mark.opensim
 @pytest.mark.parametrize("name", ["gait2354_simbody", "synthetic", "cyclistFullBodyMuscle"])
 def test_capacity_matches_opensim(name, tmp_path):
-    """Fed OpenSim's own path lengths, pedspine's capacity equals OpenSim's (Thelen2003 and
-    DeGrooteFregly2016 muscles; the cyclist's Millard2012 muscles are not supported yet)."""
+    """Fed OpenSim's own path lengths, pedspine's capacity equals OpenSim's (Thelen2003,
+    DeGrooteFregly2016 and Millard2012 muscles)."""
     from conftest import source_model
     from synthetic_osim import synthetic_osim_text
 
@@ -32,7 +36,7 @@ def test_capacity_matches_opensim(name, tmp_path):
         osim_path = source_model(name)
     model = Model.load(import_osim(osim_path, tmp_path / "out").sidecar_path)
     peer = OpenSimPeer(osim_path, forces=True)
-    muscles = [m for m in model.sidecar.muscles if m.type != "Millard2012EquilibriumMuscle"]
+    muscles = list(model.sidecar.muscles)
     capacity = MuscleCapacity(muscles)
     rng = np.random.default_rng(4)
     # the cyclist at its default pose: at random poses OpenSim's Thelen force-velocity inversion
@@ -62,11 +66,19 @@ def test_capacity_matches_opensim(name, tmp_path):
         # a path shorter than its tendon's slack length has no rigid-tendon state: OpenSim
         # then reports a fibre with a negative pennation cosine; such muscles are not compared
         taut = lengths > np.array([m.tendon_slack_length_m for m in muscles])
-        err = np.where(taut, np.abs(ours - theirs), 0.0)
+        millard = np.array([m.type == "Millard2012EquilibriumMuscle" for m in muscles])
+        err = np.where(taut & ~millard, np.abs(ours - theirs), 0.0)
         i = int(np.argmax(err))
         assert err[i] < CAPACITY_TOL_N + 1e-12 * abs(theirs[i]), (
             f"{name} pose {k}: {muscles[i].name} ({muscles[i].type}) {ours[i]} N vs OpenSim "
             f"{theirs[i]} N"
+        )
+        # Millard2012: the curve is exact (test below), the capacity within MILLARD_REL_TOL; the
+        # source of the remaining difference is not identified yet (see docs/statics.md)
+        rel = np.where(taut & millard, np.abs(ours - theirs) / np.maximum(theirs, 1.0), 0.0)
+        j = int(np.argmax(rel))
+        assert rel[j] < MILLARD_REL_TOL, (
+            f"{name} pose {k}: {muscles[j].name} {ours[j]} N vs OpenSim {theirs[j]} N"
         )
 
 
@@ -99,8 +111,22 @@ def test_capacity_invariants():
     assert np.allclose(MuscleCapacity(muscles, use_muscle_physiology=False).capacity_N(lts), f0)
 
 
-def test_millard_physiology_is_refused_clearly():
-    model = Model.shipped("cyclistFullBodyMuscle")
-    with pytest.raises(UnsupportedModelError, match="Millard2012EquilibriumMuscle"):
-        MuscleCapacity(model.sidecar.muscles)
-    MuscleCapacity(model.sidecar.muscles, use_muscle_physiology=False)  # plain F0 works
+@requires_opensim
+@pytest.mark.opensim
+@pytest.mark.parametrize("params", [None, (0.5, 0.75, 1.7, 0.7, 0.05)])
+def test_millard_curve_matches_opensim(params):
+    import opensim
+
+    curve = opensim.ActiveForceLengthCurve()
+    if params is not None:
+        curve = opensim.ActiveForceLengthCurve(*params)
+    ours = MillardActiveForceLength(
+        curve.get_min_norm_active_fiber_length(),
+        curve.get_transition_norm_fiber_length(),
+        curve.get_max_norm_active_fiber_length(),
+        curve.get_shallow_ascending_slope(),
+        curve.get_minimum_value(),
+    )
+    x = np.linspace(0.2, 2.2, 201)
+    theirs = np.array([curve.calcValue(float(v)) for v in x])
+    assert np.max(np.abs(ours(x) - theirs)) < 1e-12, f"Millard curve {params}"

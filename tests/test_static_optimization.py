@@ -87,11 +87,12 @@ def test_dense_and_sparse_backends_agree(gait):
     assert results["dense"].cost == pytest.approx(results["sparse"].cost, rel=1e-6)
 
 
-def test_cyclist_without_physiology_solves(tmp_path):
+@pytest.mark.parametrize("physiology", [True, False])
+def test_cyclist_solves(physiology):
     model = Model.shipped("cyclistFullBodyMuscle")
-    so = StaticOptimization(model, point_actuators=FLOOR, use_muscle_physiology=False)
+    so = StaticOptimization(model, point_actuators=FLOOR, use_muscle_physiology=physiology)
     result = so.solve(model.pose(hip_flexion_r=10, L3_L4_FE=-5))
-    assert result.check() == [], result.check()
+    assert result.check() == [], f"cyclist, physiology={physiology}: {result.check()}"
     assert len(result.activations) == 520 and result.backend == "sparse"
 
 
