@@ -149,6 +149,21 @@ class MuscleGeometry:
         self._data = pm.createData()
         self._pin = pin
 
+    @property
+    def point_muscle_index(self) -> np.ndarray:
+        """(n_points,) index of the muscle each path point belongs to (points in path order)."""
+        return self._muscle_of
+
+    @property
+    def point_body_index(self) -> np.ndarray:
+        """(n_points,) index into ``bodies`` of the body each path point is fixed to."""
+        return self._body_of
+
+    @property
+    def body_frame_ids(self) -> list[int]:
+        """Pinocchio frame ids of ``bodies``."""
+        return self._frame_ids
+
     def to_coordinate_columns(self, jac_pin: np.ndarray) -> np.ndarray:
         """Columns of a Jacobian w.r.t. Pinocchio's v, reordered and scaled to the
         coordinates (``model.independent_coordinates`` order)."""

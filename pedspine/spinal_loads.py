@@ -102,7 +102,7 @@ def muscle_point_forces(
 ) -> np.ndarray:
     """(n_points, 3) force each path point receives from its muscle's tension (ground axes)."""
     idx = np.flatnonzero(state.active)
-    mus = geometry._muscle_of
+    mus = geometry.point_muscle_index
     same = mus[idx[1:]] == mus[idx[:-1]]
     start, end = idx[:-1][same], idx[1:][same]
     d = state.points_in_ground_m[end] - state.points_in_ground_m[start]
@@ -145,9 +145,9 @@ def intervertebral_loads(
     if n_m:
         state = geometry.at(q, with_moment_arms=False)
         point_forces = muscle_point_forces(geometry, state, forces)
-        frames = geometry._frame_ids
+        frames = geometry.body_frame_ids
         for k in np.flatnonzero(np.any(point_forces != 0.0, axis=1)):
-            joint = pm.frames[frames[geometry._body_of[k]]].parentJoint
+            joint = pm.frames[frames[geometry.point_body_index[k]]].parentJoint
             placement = data.oMi[joint]
             f_local = placement.rotation.T @ point_forces[k]
             p_local = placement.actInv(state.points_in_ground_m[k])

@@ -186,11 +186,17 @@ def _crossing_bound(model, geometry, state, i, j, c, approx) -> float:
     slope error (on the joint's own coordinate) + e_pos; so the moment arm is off by at most
     slope error + e_pos + 2 e_pos |d'| / |d| per crossing segment, |d'| <= MAX_LEVER_M."""
     pm = model.pin_model
-    pts = [k for k in range(len(state.active)) if geometry._muscle_of[k] == i and state.active[k]]
+    pts = [
+        k
+        for k in range(len(state.active))
+        if geometry.point_muscle_index[k] == i and state.active[k]
+    ]
     supports = [
         list(
             pm.supports[
-                pm.frames[model.body_frame_id(geometry.bodies[geometry._body_of[k]])].parentJoint
+                pm.frames[
+                    model.body_frame_id(geometry.bodies[geometry.point_body_index[k]])
+                ].parentJoint
             ]
         )
         for k in pts

@@ -16,9 +16,10 @@ import scipy.sparse as sp
 from .problem import StaticOptimizationProblem
 
 BACKENDS = ("dense", "sparse", "auto")
-#: Up to this many variables the dense backend is chosen by "auto" (measured by
-#: scripts/bench_statics.py: dense wins on Gait2354's 77 variables, sparse on the cyclist's 600).
-AUTO_DENSE_MAX_VARIABLES = 200
+#: Up to this many variables "auto" takes the dense backend. Measured here (median of 7 solves
+#: of the default pose): 17 variables dense 0.17 ms / sparse 0.29 ms; Gait2354's 77 variables
+#: dense 2.0 / sparse 1.8 ms; the cyclist's 635 variables dense 145 / sparse 97 ms.
+AUTO_DENSE_MAX_VARIABLES = 50
 EPS_ABS = 1e-9
 MAX_ITER = 1000
 
