@@ -160,3 +160,43 @@ def test_levels_of_the_cyclist_model():
     names = [j.name for j in intervertebral_joints(model)]
     assert names[0] == "L5_S1_IVDjnt" and "T1_T2_IVDjnt" in names
     assert len(names) == 17  # L5/S1 ... T1/T2
+
+
+def test_relaxed_standing_end_to_end():
+    """Static optimisation then spinal loads on the cyclist model standing relaxed: every level
+    compressed, L3/L4 between 0.4 and 1.5 body weights (the bar the base-model issue sets), and
+    the residual forces are the reserves static optimisation reported."""
+    from pedspine.static_optimization import PointActuator, StaticOptimization
+
+    model = Model.shipped("cyclistFullBodyMuscle")
+    floor = [
+        PointActuator("floor_r", "calcn_r", (0.05, -0.02, 0.0)),
+        PointActuator("floor_l", "calcn_l", (0.05, -0.02, 0.0)),
+    ]
+    so = StaticOptimization(model, point_actuators=floor)
+    q = model.pose()
+    result = so.solve(q)
+    assert result.check() == [], result.check()
+    loads = intervertebral_loads(model, q, result.muscle_forces_N, geometry=so.geometry)
+    table = loads.to_dataframe()
+    assert list(table.columns) == [
+        "level",
+        "inferior",
+        "superior",
+        "compression_N",
+        "shear_ap_N",
+        "shear_ml_N",
+        "moment_x_Nm",
+        "moment_y_Nm",
+        "moment_z_Nm",
+    ]
+    assert (table["compression_N"] > 0).all(), table[["level", "compression_N"]]
+    body_weight = model.total_mass_kg() * 9.80665
+    l3l4 = loads.level("L3_L4_IVDjnt").compression_N / body_weight
+    assert 0.4 < l3l4 < 1.5, f"cyclist standing: L3/L4 compression {l3l4:.2f} BW"
+    # what is left after muscles, gravity and no external load is carried by the floor
+    # actuators and the reserves; on the spine it is the reserves alone
+    spine = [c for c in model.independent_coordinates if c.endswith(("_FE", "_LB", "_AR"))]
+    for c in spine:
+        k = model.independent_coordinates.index(c)
+        assert loads.residual_forces[k] == pytest.approx(result.reserve(c), abs=1e-6), c
