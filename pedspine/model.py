@@ -199,19 +199,20 @@ class Model:
                 raise InvalidValueError(
                     f"coordinate {name!r}", value, f"a finite number in {c.unit}"
                 )
-            si[name] = v * c.to_si
-        try:
-            return self.configuration(si, clamp=clamp)
-        except InvalidValueError as exc:
-            c = self.coordinates[exc.what.split("'")[1]]
+            if c.pinocchio is None:
+                why = "locked" if c.locked else f"coupled to {c.coupling[0]!r}"  # type: ignore
+                raise InvalidValueError(
+                    f"coordinate {name!r}",
+                    value,
+                    f"no value: it is {why}; set its independent coordinate",
+                )
             lo, hi = (b / c.to_si for b in c.range_si)
-            raise InvalidValueError(
-                exc.what,
-                merged[c.name],
-                f"a value within [{lo:g}, {hi:g}] {c.unit}"
-                if "range" in exc.expected
-                else exc.expected,
-            ) from None
+            if not clamp and not lo - 1e-9 <= v <= hi + 1e-9:
+                raise InvalidValueError(
+                    f"coordinate {name!r}", value, f"a value within [{lo:g}, {hi:g}] {c.unit}"
+                )
+            si[name] = v * c.to_si
+        return self.configuration(si, clamp=clamp)
 
     def coordinate_vector(self, q: np.ndarray) -> np.ndarray:
         """Every coordinate's value (SI) at q, in sidecar order (the array form of

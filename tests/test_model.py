@@ -85,3 +85,19 @@ def test_wrong_q_shape_is_rejected(gait):
 def test_unknown_shipped_model(gait):
     with pytest.raises(UnknownNameError, match="gait2354_simbody"):
         Model.shipped("gait2354")
+
+
+def test_pose_takes_degrees_and_names_bad_values_in_user_units(gait, lumbar):
+    q = gait.pose(hip_flexion_r=30, pelvis_tx=0.1)
+    values = gait.coordinate_values(q)
+    assert values["hip_flexion_r"] == pytest.approx(math.radians(30))
+    assert values["pelvis_tx"] == pytest.approx(0.1)
+    with pytest.raises(InvalidValueError, match=r"= 40 .* within \[-120, 10\] deg"):
+        gait.pose(knee_angle_r=40)
+    assert gait.coordinate_values(gait.pose(knee_angle_r=40, clamp=True))["knee_angle_r"] == (
+        pytest.approx(math.radians(10))
+    )
+    with pytest.raises(InvalidValueError, match=r"= 3 .*coupled to 'flex_extension'"):
+        lumbar.pose(L4_L5_FE=3)
+    with pytest.raises(InvalidValueError, match="a number in deg"):
+        gait.pose(hip_flexion_r="thirty")
