@@ -261,5 +261,13 @@ class Model:
         pin.framesForwardKinematics(self.pin_model, data, np.asarray(q, dtype=float))
         return {b: data.oMf[f].homogeneous.copy() for b, f in self._body_frame.items()}
 
+    def marker_positions(self, q: np.ndarray, data=None) -> dict[str, np.ndarray]:
+        """Every marker's position (m) in the ground frame at configuration q."""
+        placements = self.body_placements(q, data)
+        return {
+            m.name: placements[m.link][:3, :3] @ m.location_m + placements[m.link][:3, 3]
+            for m in self.sidecar.markers
+        }
+
     def total_mass_kg(self) -> float:
         return float(sum(i.mass for i in self.pin_model.inertias))

@@ -81,6 +81,15 @@ class OpenSimPeer:
             out[b.getName()] = m
         return out
 
+    def marker_positions(self) -> dict[str, np.ndarray]:
+        """Every marker's position (m) in ground."""
+        ms = self.model.getMarkerSet()
+        out = {}
+        for i in range(ms.getSize()):
+            p = ms.get(i).getLocationInGround(self.state)
+            out[ms.get(i).getName()] = np.array([p.get(0), p.get(1), p.get(2)])
+        return out
+
     def muscle_lengths(self) -> dict[str, float]:
         ms = self.model.getMuscles()
         return {ms.get(i).getName(): ms.get(i).getLength(self.state) for i in range(ms.getSize())}

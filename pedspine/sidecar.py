@@ -100,6 +100,15 @@ class JointSpec:
 
 
 @dataclass(frozen=True)
+class MarkerSpec:
+    """A marker fixed in a link frame (location in m)."""
+
+    name: str
+    link: str
+    location_m: np.ndarray
+
+
+@dataclass(frozen=True)
 class Sidecar:
     model: str
     urdf: str
@@ -110,6 +119,7 @@ class Sidecar:
     joints: tuple[JointSpec, ...]
     coordinates: tuple[CoordinateSpec, ...]
     muscles: tuple[MuscleSpec, ...]
+    markers: tuple[MarkerSpec, ...] = ()
 
 
 @cache
@@ -259,6 +269,10 @@ def from_dict(doc: dict[str, Any], path: str = "") -> Sidecar:
         ),
         coordinates=tuple(coords),
         muscles=tuple(muscles),
+        markers=tuple(
+            MarkerSpec(mk["name"], mk["link"], np.array(mk["location_m"], dtype=float))
+            for mk in doc.get("markers", [])
+        ),
     )
 
 

@@ -271,6 +271,25 @@ def test_gravity_inverse_dynamics_matches_opensim(name, linearised):
     )
 
 
+@pytest.mark.parametrize("linearised", [False, True], ids=["source", "linearised"])
+def test_marker_positions_match_opensim(linearised):
+    model, peer, report = setup("cyclistFullBodyMuscle", linearised)
+    bounds = ApproximationBounds(model, report)
+    assert len(model.sidecar.markers) == 57
+    failures = []
+    for k, pose in enumerate(random_poses(model)):
+        q, _, data = pose_both(model, peer, pose)
+        ours = model.marker_positions(q)
+        theirs = peer.marker_positions()
+        links = {m.name: m.link for m in model.sidecar.markers}
+        for name, p in ours.items():
+            tol = POSITION_TOL_M + (0.0 if linearised else bounds.point_bound(links[name], p, data))
+            err = float(np.linalg.norm(p - theirs[name]))
+            if err > tol:
+                failures.append(f"pose {k} marker {name}: {err:.3g} m (allowed {tol:.3g})")
+    assert not failures, "cyclist markers: " + "; ".join(failures[:5])
+
+
 def test_gait2354_knee_approximation_is_reported():
     """The Gait2354 knee translations are splines: the report must list them with a bound."""
     _, _, report = setup("gait2354_simbody")

@@ -241,6 +241,10 @@ def convert(model: OsimModel, urdf_name: str, approximation: str = "least_square
         "ground_link": GROUND,
         "bodies": list(model.bodies),
         "joints": joint_records,
+        "markers": [
+            {"name": n, "link": b, "location_m": [float(v) for v in loc]}
+            for n, b, loc in model.markers
+        ],
         "coordinates": coordinate_records,
         "muscles": muscles,
     }

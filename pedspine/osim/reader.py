@@ -159,6 +159,7 @@ class OsimModel:
     couplers: list[Coupler]
     muscles: list[Muscle]
     skipped_forces: list[tuple[str, str]]  # (type, name) of forces that are not muscles
+    markers: list[tuple[str, str, np.ndarray]]  # (name, body, location in the body frame, m)
     credits: str
 
 
@@ -360,8 +361,25 @@ class _Reader:
             couplers=couplers,
             muscles=muscles,
             skipped_forces=skipped,
+            markers=self.read_markers(model),
             credits=(model.findtext("credits") or "").strip(),
         )
+
+    def read_markers(self, model: ET.Element) -> list[tuple[str, str, np.ndarray]]:
+        """Markers, resolved to the body they are fixed to (location in its frame, m)."""
+        out = []
+        mset = model.find("MarkerSet/objects")
+        for el in list(mset) if mset is not None else []:
+            if el.tag != "Marker":
+                continue
+            ref = el.findtext("socket_parent_frame")
+            if not ref:
+                self.fail("marker without <socket_parent_frame>", el)
+            owner = f"/markerset/{el.get('name', '')}"
+            body, t = self.frame(self.join(owner, ref), el)
+            loc = self.floats(el, "location", 3, [0, 0, 0])
+            out.append((el.get("name", ""), body, (t @ np.r_[loc, 1.0])[:3]))
+        return out
 
     def read_bodies(self, model: ET.Element) -> dict[str, Body]:
         bodies: dict[str, Body] = {}
