@@ -96,3 +96,25 @@ class SidecarError(PedspineError):
 
 class ModelMismatchError(PedspineError):
     """URDF and sidecar disagree (a joint or link the sidecar names is missing)."""
+
+
+class BuildError(PedspineError):
+    """A built model fails one of the checks its build makes on itself.
+
+    Attributes:
+        model: the model being built.
+        what: the quantity checked, e.g. ``"stature (m)"``.
+        value: what the built model gives.
+        expected: what it should give.
+        tolerance: the accepted difference.
+    """
+
+    def __init__(self, model: str, what: str, value: float, expected: float, tolerance: float):
+        self.model = model
+        self.what = what
+        self.value = value
+        self.expected = expected
+        self.tolerance = tolerance
+        super().__init__(
+            f"building {model}: {what} is {value!r}, expected {expected!r} within {tolerance!r}"
+        )

@@ -1,0 +1,135 @@
+"""The adult female base model, derived from the male one (see :func:`build.build_female`)."""
+
+from __future__ import annotations
+
+import copy
+import re
+
+from ..anthropometry import REFERENCE_SUBJECT
+from ..osim.scale import scale_bodies, scale_muscle_lengths
+from .build import (
+    BaseModelBuild,
+    _finish,
+    _muscle_lengths,
+    _set_vertex_and_floor,
+    loaded,
+    reference_ratio,
+)
+from .measure import standing
+from .merge import Change
+from .subject import HEAD_ROW, LEG_SEGMENTS, Subject, deleva_row, length_fraction, mass_fraction
+
+TRUNK_ROW = "trunk"
+TRUNK_THIGH_ROWS = (
+    "trunk/C7–mid-hip JC",
+    "thigh",
+)  # mass fraction of every trunk body; its length factor is solved for
+#: de Leva row of each non-trunk body (regular expression on the body name)
+BODY_SEGMENTS = (
+    (r"head_neck", HEAD_ROW),
+    (r"humerus_[rl]", "upper_arm"),
+    (r"(ulna|radius)_[rl]", "forearm"),
+    (r"hand_[rl]", "hand"),
+    (r"femur_[rl]", LEG_SEGMENTS["thigh"][0]),
+    (r"tibia_[rl]", LEG_SEGMENTS["shank"][0]),
+    (r"(talus|calcn|toes)_[rl]", LEG_SEGMENTS["foot"][0]),
+)
+
+
+def segment_of(body: str) -> str:
+    """de Leva row a body belongs to (``"trunk"`` for every body not listed)."""
+    for pattern, row in BODY_SEGMENTS:
+        if re.fullmatch(pattern, body):
+            return row
+    return TRUNK_ROW
+
+
+def _ratio(row: str, of) -> float:
+    return of(row, "female") / of(row, "male")
+
+
+def derive_female(male: BaseModelBuild, name: str = "adult_female") -> BaseModelBuild:
+    src = copy.deepcopy(male.model)
+    src.name = name
+    changes = list(male.changes)
+    k_stature, k_mass = reference_ratio("stature"), reference_ratio("mass")
+    stature = male.subject.stature_m * k_stature
+    mass = male.subject.mass_kg * k_mass
+    subject = Subject(
+        "female",
+        stature,
+        mass,
+        f"the male base subject times de Leva's female/male reference-subject ratios "
+        f"(stature {k_stature:.5f}, mass {k_mass:.5f})",
+    )
+    m_male, _ = loaded(src)
+    st = standing(m_male)
+    factors = {}
+    for b in src.bodies:
+        row = segment_of(b)
+        if row != TRUNK_ROW:
+            factors[b] = _ratio(row, length_fraction) * k_stature
+    # de Leva's female trunk (C7-hip) is longer and her thigh shorter than the male's while
+    # their sum changes little: the two rows trade length at the hip joint centre, so trunk
+    # and thigh share one factor, solved so that the stature comes out at the subject's.
+    below_knee = sum(
+        st.drops_m[seg] * factors[f"{body}_r"]
+        for seg, body in (("shank", "tibia"), ("foot", "talus"))
+    )
+    f_head = length_fraction(HEAD_ROW, "female")
+    trunk_factor = (stature * (1.0 - f_head) - below_knee) / (
+        st.c7_m - st.hip_m + st.drops_m["thigh"]
+    )
+    for b in src.bodies:
+        if segment_of(b) in (TRUNK_ROW, LEG_SEGMENTS["thigh"][0]):
+            factors[b] = trunk_factor
+    trunk_thigh_deleva = (
+        (
+            sum(deleva_row(r, "female").length_m for r in TRUNK_THIGH_ROWS)
+            / REFERENCE_SUBJECT["female"][0]
+        )
+        / (
+            sum(deleva_row(r, "male").length_m for r in TRUNK_THIGH_ROWS)
+            / REFERENCE_SUBJECT["male"][0]
+        )
+        * k_stature
+    )
+    raw = {
+        b: body.mass_kg * _ratio(segment_of(b), mass_fraction) * k_mass
+        for b, body in src.bodies.items()
+        if body.mass_kg > 0
+    }
+    normalise = mass / sum(raw.values())
+    masses = {b: m * normalise for b, m in raw.items()}
+    changes.append(
+        Change(
+            "model",
+            name,
+            "modified",
+            f"female from the male: head, arm, shank and foot lengths x de Leva's female/male "
+            f"length-fraction ratios x the stature ratio {k_stature:.5f}; trunk and thigh x one "
+            f"factor {trunk_factor:.5f} solved so that the stature is the subject's (de Leva's "
+            f"C7-hip and thigh rows give {trunk_thigh_deleva:.5f} for their sum); masses x "
+            "de Leva's female/male mass-fraction ratios x the mass ratio, then all x "
+            f"{normalise:.5f} to sum to the subject's mass; inertias x mass ratio x length "
+            "factor squared; muscle "
+            "fibre and tendon slack lengths x the path length ratio; maximum isometric forces kept",
+        )
+    )
+    scaled = scale_bodies(src, factors, masses, inertia_rule="mass_length2")
+    m_female, _ = loaded(scaled)
+    l_male, l_female = _muscle_lengths(m_male), _muscle_lengths(m_female)
+    scaled = scale_muscle_lengths(scaled, {n: l_female[n] / l_male[n] for n in l_male})
+    scaled = _set_vertex_and_floor(scaled, m_female, stature, "female", changes)
+    build = _finish(name, scaled, subject, changes)
+    build.report["female_length_factors"] = {
+        "trunk_and_thigh": trunk_factor,
+        "trunk_and_thigh_de_leva": trunk_thigh_deleva,
+        **{
+            row: _ratio(row, length_fraction) * k_stature
+            for _, row in BODY_SEGMENTS
+            if row != LEG_SEGMENTS["thigh"][0]
+        },
+    }
+    build.report["female_mass_normalisation"] = normalise
+    return build

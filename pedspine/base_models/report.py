@@ -1,0 +1,117 @@
+"""Build report of a base model: what it is made of, what it measures, what was changed."""
+
+from __future__ import annotations
+
+from collections import Counter
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .. import __version__
+from ..model import Model
+from ..muscle_geometry import MuscleGeometry
+from .measure import Standing
+from .subject import LEG_SEGMENTS
+
+if TYPE_CHECKING:
+    from .build import BaseModelBuild
+
+#: |moment arm| (m or m/m) above which a muscle counts as actuating a coordinate
+ACTUATING_MOMENT_ARM = 1e-6
+GROUND_COORDINATES = (
+    "pelvis_tilt",
+    "pelvis_list",
+    "pelvis_rotation",
+    "pelvis_tx",
+    "pelvis_ty",
+    "pelvis_tz",
+)
+
+
+def reserve_actuated(model: Model, changes) -> list[dict[str, str]]:
+    """Independent coordinates no muscle actuates (at the neutral pose), with the reason."""
+    arms = MuscleGeometry(model).at(model.pose()).moment_arms.tocsc()
+    crossed = np.asarray((abs(arms) > ACTUATING_MOMENT_ARM).sum(axis=0)).ravel() > 0
+    removed_wrapping = [c.name for c in changes if c.action == "removed" and "wrapping" in c.reason]
+    out = []
+    for k, c in enumerate(model.independent_coordinates):
+        if crossed[k]:
+            continue
+        if c in GROUND_COORDINATES:
+            reason = "pelvis in ground: carried by the floor point actuators (or external loads)"
+        elif removed_wrapping and c.startswith(("elbow", "pro_sup")):
+            reason = "its muscles need wrapping and were removed: " + ", ".join(
+                n for n in removed_wrapping if n.endswith(c[-1])
+            )
+        else:
+            reason = "no muscle of either source crosses it"
+        out.append({"coordinate": c, "reason": reason})
+    return out
+
+
+def build_report(build: BaseModelBuild, model: Model, st: Standing) -> dict[str, Any]:
+    """The build report of ``build``, measured on ``model`` (its URDF + sidecar loaded)."""
+    side = build.conversion.sidecar
+    muscles = Counter((m["group"], m["side"]) for m in side["muscles"])
+    groups: dict[str, dict[str, int]] = {}
+    for (g, s), n in sorted(muscles.items()):
+        groups.setdefault(g, {})[s] = n
+    bodies = build.model.bodies
+    conv = build.conversion.report
+    return {
+        "model": build.name,
+        "builder": f"pedspine {__version__}",
+        "source": side["source"],
+        "subject": build.subject.to_dict(),
+        "counts": {
+            "bodies": len(bodies),
+            "independent_coordinates": len(model.independent_coordinates),
+            "locked_coordinates": conv["counts"]["locked_coordinates"],
+            "pinocchio_nq": int(model.pin_model.nq),
+            "muscles": len(side["muscles"]),
+        },
+        "muscles_per_group_and_side": groups,
+        "total_mass_kg": model.total_mass_kg(),
+        "stature_m": st.stature_m,
+        "segment_lengths_m": {
+            k: {
+                "model": st.lengths_m[k],
+                "de_leva_row": LEG_SEGMENTS[k][0],
+                "endpoints_in_model": LEG_SEGMENTS[k][1],
+            }
+            for k in LEG_SEGMENTS
+        },
+        "body_masses_kg": {n: b.mass_kg for n, b in bodies.items()},
+        "reserve_actuated_coordinates": reserve_actuated(model, build.changes),
+        "approximations": conv["approximated_joints"],
+        "changes": [c.to_dict() for c in build.changes],
+    }
+
+
+def report_text(report: dict[str, Any]) -> str:
+    """Human-readable form of a build report."""
+    s = report["subject"]
+    c = report["counts"]
+    lines = [
+        f"pedspine base model {report['model']} ({report['builder']})",
+        f"  from {report['source']['file']}",
+        f"  subject: {s['sex']}, stature {s['stature_m']:.4f} m, mass {s['mass_kg']:.3f} kg",
+        f"    ({s['basis']})",
+        f"  measured: stature {report['stature_m']:.4f} m, mass {report['total_mass_kg']:.3f} kg",
+        f"  bodies {c['bodies']}, independent coordinates {c['independent_coordinates']} "
+        f"({c['locked_coordinates']} locked), muscles {c['muscles']}",
+        "  segment lengths (m): "
+        + ", ".join(f"{k} {v['model']:.4f}" for k, v in report["segment_lengths_m"].items()),
+        "  muscles per group (r/l/none): "
+        + ", ".join(
+            f"{g} {'/'.join(str(n.get(x, 0)) for x in ('r', 'l', 'none'))}"
+            for g, n in report["muscles_per_group_and_side"].items()
+        ),
+        "  left to reserve torques:",
+    ]
+    for r in report["reserve_actuated_coordinates"]:
+        lines.append(f"    {r['coordinate']}: {r['reason']}")
+    lines.append(f"  changes to the sources ({len(report['changes'])}):")
+    for ch in report["changes"]:
+        lines.append(f"    {ch['kind']} {ch['name']}: {ch['action']} - {ch['reason']}")
+    return "\n".join(lines) + "\n"
