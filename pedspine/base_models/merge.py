@@ -198,15 +198,15 @@ def merge_trunk_and_legs(
                 Change(
                     "muscle",
                     m.name,
-                    "modified",
-                    f"wrapping over {', '.join(m.wrap_objects)} replaced by the straight line "
-                    "between its points: a transversus fascicle, whose wrap holds it on the "
-                    "abdominal wall; "
-                    "it spans the trunk in the transverse plane, so the line changes its spinal "
-                    "moment arms little (measured against OpenSim's wrapped path in the tests)",
+                    "removed",
+                    f"trunk muscle that needs wrapping ({', '.join(m.wrap_objects)}): its "
+                    "straight line between the same points is not a substitute (for the "
+                    "transversus fascicles it is about half OpenSim's wrapped length, with "
+                    "lateral-bending moment arms up to 0.15 m off); the coordinates it crosses "
+                    "stay actuated by the other trunk muscles",
                 )
             )
-            m.wrap_objects = []
+            continue
         muscles.append(m)
     for m in legs.muscles:
         bodies = _bodies_of(m)
@@ -260,6 +260,10 @@ def merge_trunk_and_legs(
     digest = hashlib.sha256((trunk.source_sha256 + legs.source_sha256).encode()).hexdigest()
     out.source_file = f"{trunk.source_file} + {legs.source_file}"
     out.source_sha256 = digest
+    out.source_components = [
+        {"role": "trunk", "file": trunk.source_file, "sha256": trunk.source_sha256},
+        {"role": "lower limbs", "file": legs.source_file, "sha256": legs.source_sha256},
+    ]
     out.credits = f"Trunk: {trunk.credits} Lower limbs (Gait2354): {legs.credits}"
     return out, changes
 

@@ -29,22 +29,31 @@ GROUND_COORDINATES = (
 
 
 def reserve_actuated(model: Model, changes) -> list[dict[str, str]]:
-    """Independent coordinates no muscle actuates (at the neutral pose), with the reason."""
+    """Independent coordinates the muscles cannot actuate both ways (at the neutral pose), with
+    the reason: no muscle crosses them, or every muscle that does pulls the same way."""
     arms = MuscleGeometry(model).at(model.pose()).moment_arms.tocsc()
-    crossed = np.asarray((abs(arms) > ACTUATING_MOMENT_ARM).sum(axis=0)).ravel() > 0
+    muscles = [m.name for m in model.sidecar.muscles]
     removed_wrapping = [c.name for c in changes if c.action == "removed" and "wrapping" in c.reason]
     out = []
     for k, c in enumerate(model.independent_coordinates):
-        if crossed[k]:
+        col = arms[:, k].toarray().ravel()
+        pulls = {
+            1: np.flatnonzero(col > ACTUATING_MOMENT_ARM),
+            -1: np.flatnonzero(col < -ACTUATING_MOMENT_ARM),
+        }
+        if len(pulls[1]) and len(pulls[-1]):
             continue
         if c in GROUND_COORDINATES:
             reason = "pelvis in ground: carried by the floor point actuators (or external loads)"
-        elif removed_wrapping and c.startswith(("elbow", "pro_sup")):
-            reason = "its muscles need wrapping and were removed: " + ", ".join(
-                n for n in removed_wrapping if n.endswith(c[-1])
-            )
+        elif not (len(pulls[1]) or len(pulls[-1])):
+            reason = "no muscle crosses it"
         else:
-            reason = "no muscle of either source crosses it"
+            one_way = pulls[1] if len(pulls[1]) else pulls[-1]
+            reason = "its muscles all pull one way (" + ", ".join(muscles[i] for i in one_way) + ")"
+        if c.startswith(("elbow", "pro_sup")) and removed_wrapping:
+            reason += "; muscles removed because they need wrapping: " + ", ".join(
+                n for n in removed_wrapping if n.endswith(f"_{c[-1]}")
+            )
         out.append({"coordinate": c, "reason": reason})
     return out
 

@@ -230,6 +230,8 @@ def convert(model: OsimModel, urdf_name: str, approximation: str = "least_square
         "opensim_document_version": model.version,
         "importer": f"pedspine {__version__}",
     }
+    if model.source_components:
+        source["components"] = [dict(c) for c in model.source_components]
     sidecar = {
         "format": FORMAT_NAME,
         "format_version": FORMAT_VERSION,

@@ -161,6 +161,8 @@ class OsimModel:
     skipped_forces: list[tuple[str, str]]  # (type, name) of forces that are not muscles
     markers: list[tuple[str, str, np.ndarray]]  # (name, body, location in the body frame, m)
     credits: str
+    # for a model derived from several files: [{"role", "file", "sha256"}, ...]
+    source_components: list[dict[str, str]] = field(default_factory=list)
 
 
 def _floats(text: str | None, n: int | None, *, path: str, element: str, name: str) -> np.ndarray:

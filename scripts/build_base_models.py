@@ -1,0 +1,65 @@
+"""Build the adult base models (reference paper §2.1) into ``urdf/base/``.
+
+Reads ``cyclistFullBodyMuscle.osim`` (trunk) and ``gait2354_simbody.osim`` (lower limbs) from
+``../shared/models/``, builds ``adult_male`` and ``adult_female`` (see
+:mod:`pedspine.base_models`) and writes for each a URDF, a muscle-path sidecar and a build
+report (JSON and text) under ``urdf/base/NAME/`` with the trunk model's licence. Every model is
+built and checked completely before anything is written, and a model's folder is replaced
+all at once. The output is deterministic: re-running gives identical bytes (a test checks).
+
+    python scripts/build_base_models.py [--shared DIR] [--out DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+SOURCES = ("cyclistFullBodyMuscle.osim", "gait2354_simbody.osim")
+LICENCE = "cyclistFullBodyMuscle.LICENSE"
+
+
+def build_all(shared: Path, out: Path) -> list[Path]:
+    """Build both base models from the sources in ``shared`` into ``out/NAME/``; returns the
+    sidecar paths."""
+    from pedspine.base_models import build_female, build_male
+    from pedspine.files import write_all_or_nothing
+    from pedspine.osim import read_osim
+
+    trunk = read_osim(shared / SOURCES[0])
+    legs = read_osim(shared / SOURCES[1])
+    male = build_male(trunk, legs)
+    female = build_female(male)
+    licence = (
+        "Derived from two OpenSim models; their licences apply.\n\n"
+        f"Trunk, spine, rib cage, head-neck and arms: {SOURCES[0]} (MIT):\n\n"
+        + (shared / LICENCE).read_text(encoding="utf-8").strip()
+        + f"\n\nLower limbs: {SOURCES[1]}, the OpenSim Gait2354 model, Creative Commons "
+        "Attribution 3.0 (CC BY 3.0) as its credits state:\n\n" + legs.credits.strip() + "\n"
+    )
+    sidecars = []
+    for build in (male, female):
+        files = {**build.files(), "LICENSE": licence}
+        write_all_or_nothing(out / build.name, files)
+        sidecars.append(out / build.name / f"{build.name}.sidecar.json")
+        print(build.files()[f"{build.name}.build_report.txt"].split("  changes")[0], end="")
+    return sidecars
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--shared", type=Path, default=REPO.parent / "shared" / "models")
+    parser.add_argument("--out", type=Path, default=REPO / "urdf" / "base")
+    args = parser.parse_args(argv)
+    missing = [n for n in (*SOURCES, LICENCE) if not (args.shared / n).is_file()]
+    if missing:
+        print(f"error: {missing} not found in {args.shared} (give --shared DIR)", file=sys.stderr)
+        return 2
+    build_all(args.shared, args.out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
