@@ -371,6 +371,24 @@ def test_build_report_lists_counts_and_changes():
     for need in [("body", "replaced"), ("muscle", "modified"), ("coordinate", "locked")]:
         assert need in actions, need
     assert {c["role"] for c in side["source"]["components"]} == {"trunk", "lower limbs"}
+    segments = rep["segments"]
+    assert set(segments) == {
+        "head",
+        "trunk",
+        "upper_arm",
+        "forearm",
+        "hand",
+        "thigh",
+        "shank",
+        "foot",
+    }
+    total = sum(v["mass_kg"] for k, v in segments.items() if k in ("head", "trunk")) + 2 * sum(
+        v["mass_kg"] for k, v in segments.items() if k not in ("head", "trunk")
+    )
+    assert total == pytest.approx(rep["total_mass_kg"], abs=1e-9), "segments miss a body"
+    assert segments["thigh"]["length_m"] == pytest.approx(
+        rep["segment_lengths_m"]["thigh"]["model"], abs=1e-12
+    )
 
 
 def test_wrong_sources_are_refused_before_any_work():

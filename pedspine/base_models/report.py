@@ -58,6 +58,49 @@ def reserve_actuated(model: Model, changes) -> list[dict[str, str]]:
     return out
 
 
+#: segment -> (bodies it is made of (right side for limbs), its endpoints in the model)
+SEGMENTS = {
+    "head": (("head_neck",), ("marker:vertex", "marker:c7")),
+    "trunk": ((), ("marker:c7", "mid-hip")),
+    "upper_arm": (("humerus_r",), ("humerus_r", "ulna_r")),
+    "forearm": (("ulna_r", "radius_r"), ("ulna_r", "hand_r")),
+    "hand": (("hand_r",), None),
+    "thigh": (("femur_r",), ("femur_r", "tibia_r")),
+    "shank": (("tibia_r",), ("tibia_r", "talus_r")),
+    "foot": (("talus_r", "calcn_r", "toes_r"), ("marker:rcal", "marker:rtoe")),
+}
+LIMB = ("humerus", "ulna", "radius", "hand", "femur", "tibia", "talus", "calcn", "toes")
+
+
+def segment_table(model: Model, masses: dict[str, float]) -> dict[str, dict[str, object]]:
+    """Length (m, between the endpoints named) and mass (kg) of each segment at the neutral
+    pose; limbs are the right side, the trunk is every body that is not head or limb."""
+    q = model.pose()
+    x = model.body_placements(q)
+    mk = model.marker_positions(q)
+
+    def point(name: str) -> np.ndarray:
+        if name.startswith("marker:"):
+            return mk[name[len("marker:") :]]
+        if name == "mid-hip":
+            return (x["femur_r"][:3, 3] + x["femur_l"][:3, 3]) / 2
+        return x[name][:3, 3]
+
+    out = {}
+    for seg, (bodies, ends) in SEGMENTS.items():
+        if seg == "trunk":
+            bodies = tuple(b for b in masses if b != "head_neck" and not b.startswith(LIMB))
+        out[seg] = {
+            "length_m": None
+            if ends is None
+            else float(np.linalg.norm(point(ends[0]) - point(ends[1]))),
+            "endpoints": None if ends is None else list(ends),
+            "mass_kg": float(sum(masses[b] for b in bodies)),
+            "bodies": "all but head and limbs" if seg == "trunk" else list(bodies),
+        }
+    return out
+
+
 def build_report(build: BaseModelBuild, model: Model, st: Standing) -> dict[str, Any]:
     """The build report of ``build``, measured on ``model`` (its URDF + sidecar loaded)."""
     side = build.conversion.sidecar
@@ -90,6 +133,7 @@ def build_report(build: BaseModelBuild, model: Model, st: Standing) -> dict[str,
             }
             for k in LEG_SEGMENTS
         },
+        "segments": segment_table(model, {n: b.mass_kg for n, b in bodies.items()}),
         "body_masses_kg": {n: b.mass_kg for n, b in bodies.items()},
         "reserve_actuated_coordinates": reserve_actuated(model, build.changes),
         "approximations": conv["approximated_joints"],
@@ -111,6 +155,12 @@ def report_text(report: dict[str, Any]) -> str:
         f"({c['locked_coordinates']} locked), muscles {c['muscles']}",
         "  segment lengths (m): "
         + ", ".join(f"{k} {v['model']:.4f}" for k, v in report["segment_lengths_m"].items()),
+        "  segments (right side; length m, mass kg): "
+        + ", ".join(
+            f"{k} {'-' if v['length_m'] is None else format(v['length_m'], '.4f')}/"
+            f"{v['mass_kg']:.3f}"
+            for k, v in report["segments"].items()
+        ),
         "  muscles per group (r/l/none): "
         + ", ".join(
             f"{g} {'/'.join(str(n.get(x, 0)) for x in ('r', 'l', 'none'))}"
