@@ -17,8 +17,13 @@ import sys
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-SOURCES = ("cyclistFullBodyMuscle.osim", "gait2354_simbody.osim")
 LICENCE = "cyclistFullBodyMuscle.LICENSE"
+
+
+def _sources():
+    from pedspine.base_models.build import LEGS_SOURCE, TRUNK_SOURCE
+
+    return TRUNK_SOURCE, LEGS_SOURCE
 
 
 def build_all(shared: Path, out: Path) -> list[Path]:
@@ -28,15 +33,16 @@ def build_all(shared: Path, out: Path) -> list[Path]:
     from pedspine.files import write_all_or_nothing
     from pedspine.osim import read_osim
 
-    trunk = read_osim(shared / SOURCES[0])
-    legs = read_osim(shared / SOURCES[1])
+    sources = _sources()
+    trunk = read_osim(shared / sources[0])
+    legs = read_osim(shared / sources[1])
     male = build_male(trunk, legs)
     female = build_female(male)
     licence = (
         "Derived from two OpenSim models; their licences apply.\n\n"
-        f"Trunk, spine, rib cage, head-neck and arms: {SOURCES[0]} (MIT):\n\n"
+        f"Trunk, spine, rib cage, head-neck and arms: {sources[0]} (MIT):\n\n"
         + (shared / LICENCE).read_text(encoding="utf-8").strip()
-        + f"\n\nLower limbs: {SOURCES[1]}, the OpenSim Gait2354 model, Creative Commons "
+        + f"\n\nLower limbs: {sources[1]}, the OpenSim Gait2354 model, Creative Commons "
         "Attribution 3.0 (CC BY 3.0) as its credits state:\n\n" + legs.credits.strip() + "\n"
     )
     sidecars = []
@@ -53,7 +59,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--shared", type=Path, default=REPO.parent / "shared" / "models")
     parser.add_argument("--out", type=Path, default=REPO / "urdf" / "base")
     args = parser.parse_args(argv)
-    missing = [n for n in (*SOURCES, LICENCE) if not (args.shared / n).is_file()]
+    missing = [n for n in (*_sources(), LICENCE) if not (args.shared / n).is_file()]
     if missing:
         print(f"error: {missing} not found in {args.shared} (give --shared DIR)", file=sys.stderr)
         return 2

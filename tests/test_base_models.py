@@ -324,6 +324,11 @@ def test_every_wrapping_muscle_is_accounted_for(name):
     assert not any(m.uses_wrapping for m in Model.shipped(name).sidecar.muscles), name
     listed = {r["coordinate"] for r in rep["reserve_actuated_coordinates"]}
     assert {"pro_sup_r", "pro_sup_l", "elbow_flex_r", "elbow_flex_l"} <= listed
+    spine = [c for c in listed if c.endswith(("_FE", "_LB", "_AR"))]
+    assert not spine, f"{name}: spine coordinates left to reserves: {spine}"
+    for r in rep["reserve_actuated_coordinates"]:
+        if r["coordinate"].startswith("pro_sup"):
+            assert "SUP_" in r["reason"], r  # the supinator was removed for wrapping
 
 
 def test_rib_cage_moves_with_the_thoracic_spine():

@@ -16,7 +16,7 @@ length fraction ratio, masses by the mass fraction ratio, the whole set of masse
 to the female subject's mass, inertias with mass and length squared, and the trunk's length
 factor chosen so that the model's stature is the female subject's (see :func:`build_female`).
 
-Every build checks itself on the URDF it writes (mass, stature, floor contact, segment lengths)
+Every build checks itself on the URDF it writes (mass, stature, floor contact)
 and raises :class:`~pedspine.exceptions.BuildError` if a figure is off.
 """
 
@@ -36,11 +36,11 @@ from ..anthropometry import REFERENCE_SUBJECT
 from ..exceptions import BuildError
 from ..model import Model
 from ..muscle_geometry import MuscleGeometry
-from ..osim.convert import Conversion, convert, muscle_group, muscle_side
+from ..osim.convert import Conversion, convert, muscle_group
 from ..osim.reader import OsimModel
 from ..osim.scale import scale_bodies, scale_muscle_lengths
 from ..sidecar import dumps
-from .measure import Standing, standing
+from .measure import standing
 from .merge import PSOAS_GROUP, Change, is_leg_body, lock_rib_cage, merge_trunk_and_legs
 from .subject import HEAD_ROW, LEG_SEGMENTS, Subject, length_fraction, mass_fraction
 
@@ -50,7 +50,6 @@ SEGMENT_BODIES = {"thigh": ("femur",), "shank": ("tibia",), "foot": ("talus", "c
 #: build self-check tolerances
 STATURE_TOL_M = 1e-6
 MASS_TOL_KG = 1e-9
-LENGTH_TOL_M = 1e-6
 
 
 @dataclass
@@ -279,10 +278,8 @@ __all__ = [
     "LEGS_SOURCE",
     "TRUNK_SOURCE",
     "BaseModelBuild",
-    "Standing",
     "build_female",
     "build_male",
     "loaded",
-    "muscle_side",
     "reference_ratio",
 ]

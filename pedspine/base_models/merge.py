@@ -38,9 +38,19 @@ class Change:
     name: str
     action: str  # "kept" | "removed" | "replaced" | "modified" | "added" | "locked"
     reason: str
+    #: a muscle removed because it needs wrapping: the bodies its path attached to
+    wrapping_bodies: tuple[str, ...] = ()
 
-    def to_dict(self) -> dict[str, str]:
-        return {"kind": self.kind, "name": self.name, "action": self.action, "reason": self.reason}
+    def to_dict(self) -> dict[str, object]:
+        out: dict[str, object] = {
+            "kind": self.kind,
+            "name": self.name,
+            "action": self.action,
+            "reason": self.reason,
+        }
+        if self.wrapping_bodies:
+            out["wrapping_bodies"] = list(self.wrapping_bodies)
+        return out
 
 
 def is_leg_body(name: str) -> bool:
@@ -190,6 +200,7 @@ def merge_trunk_and_legs(
                     "does not model wrapping and a straight line would cross the bone; the "
                     "coordinates it crosses are left to reserve torques where no other muscle "
                     "actuates them",
+                    wrapping_bodies=tuple(sorted(bodies)),
                 )
             )
             continue
@@ -204,6 +215,7 @@ def merge_trunk_and_legs(
                     "transversus fascicles it is about half OpenSim's wrapped length, with "
                     "lateral-bending moment arms up to 0.15 m off); the coordinates it crosses "
                     "stay actuated by the other trunk muscles",
+                    wrapping_bodies=tuple(sorted(bodies)),
                 )
             )
             continue

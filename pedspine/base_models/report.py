@@ -28,32 +28,52 @@ GROUND_COORDINATES = (
 )
 
 
+def _subtrees(model: Model) -> dict[str, set[str]]:
+    """Joint name -> the bodies its child carries (the child and everything below it)."""
+    children: dict[str, list[str]] = {}
+    for j in model.sidecar.joints:
+        children.setdefault(j.parent, []).append(j.child)
+
+    def below(body: str) -> set[str]:
+        out = {body}
+        for c in children.get(body, ()):
+            out |= below(c)
+        return out
+
+    return {j.name: below(j.child) for j in model.sidecar.joints}
+
+
 def reserve_actuated(model: Model, changes) -> list[dict[str, str]]:
     """Independent coordinates the muscles cannot actuate both ways (at the neutral pose), with
-    the reason: no muscle crosses them, or every muscle that does pulls the same way."""
+    the reason: no muscle crosses them, or every muscle that does pulls the same way; and the
+    muscles removed for wrapping that crossed them (those whose path attached to bodies on
+    both sides of the coordinate's joint)."""
     arms = MuscleGeometry(model).at(model.pose()).moment_arms.tocsc()
     muscles = [m.name for m in model.sidecar.muscles]
-    removed_wrapping = [c.name for c in changes if c.action == "removed" and "wrapping" in c.reason]
+    subtree = _subtrees(model)
     out = []
     for k, c in enumerate(model.independent_coordinates):
         col = arms[:, k].toarray().ravel()
-        pulls = {
-            1: np.flatnonzero(col > ACTUATING_MOMENT_ARM),
-            -1: np.flatnonzero(col < -ACTUATING_MOMENT_ARM),
-        }
-        if len(pulls[1]) and len(pulls[-1]):
+        pos = np.flatnonzero(col > ACTUATING_MOMENT_ARM)
+        neg = np.flatnonzero(col < -ACTUATING_MOMENT_ARM)
+        if len(pos) and len(neg):
             continue
         if c in GROUND_COORDINATES:
             reason = "pelvis in ground: carried by the floor point actuators (or external loads)"
-        elif not (len(pulls[1]) or len(pulls[-1])):
+        elif not (len(pos) or len(neg)):
             reason = "no muscle crosses it"
         else:
-            one_way = pulls[1] if len(pulls[1]) else pulls[-1]
+            one_way = pos if len(pos) else neg
             reason = "its muscles all pull one way (" + ", ".join(muscles[i] for i in one_way) + ")"
-        if c.startswith(("elbow", "pro_sup")) and removed_wrapping:
-            reason += "; muscles removed because they need wrapping: " + ", ".join(
-                n for n in removed_wrapping if n.endswith(f"_{c[-1]}")
-            )
+        below = subtree[model.coordinates[c].joint]
+        removed = [
+            ch.name
+            for ch in changes
+            if ch.wrapping_bodies
+            and 0 < len(below & set(ch.wrapping_bodies)) < len(ch.wrapping_bodies)
+        ]
+        if removed:
+            reason += "; muscles removed because they need wrapping: " + ", ".join(removed)
         out.append({"coordinate": c, "reason": reason})
     return out
 
