@@ -6,7 +6,7 @@ Millard2012 physiology is not implemented, and the same for OpenSim), over the s
 poses, with the same reserves (1 N·m per coordinate) and floor point actuators (10 kN):
 
 * pedspine per-pose time, split into moment arms (+ capacities), inverse dynamics, QP assembly
-  and the QP (dense and sparse ProxQP backends, both measured);
+  and the QP (ProxQP dense and sparse, and pedspine's dual Newton method, all measured);
 * OpenSim's StaticOptimization (AnalyzeTool on each held pose) per-pose time, and the ratio;
 * activation agreement where both converge: max |a_pedspine - a_OpenSim|.
 
@@ -72,7 +72,7 @@ def bench_model(label, model, osim_path, physiology, repeat, n_opensim, tmp):
     poses = [model.pose({k: v for k, v in p.items() if k in model.coordinates}) for p in POSES_DEG]
     rows = []
     best = None
-    for backend in ("dense", "sparse"):
+    for backend in ("dense", "sparse", "dual"):
         results, ms = time_pedspine(model, poses, physiology, backend, repeat)
         solved = sum(r.solved for r in results)
         print(
@@ -101,6 +101,9 @@ def bench_model(label, model, osim_path, physiology, repeat, n_opensim, tmp):
         print(f"{label}: OpenSim peer not measured ({exc})")
         return rows
     k = min(n_opensim, len(poses))
+    if k == 0:
+        print(f"{label}: OpenSim peer not measured (0 poses asked for)")
+        return rows
     pas = [(p.name, p.body, p.point_m, p.max_force_N) for p in floor_actuators()]
     theirs, seconds = static_optimization(
         osim_path,

@@ -76,15 +76,50 @@ def test_solution_balances_and_is_optimal(gait, gait_so, pose):
     assert floor_y == pytest.approx(weight, rel=1e-6), f"pose {POSES_DEG[pose]}"
 
 
-def test_dense_and_sparse_backends_agree(gait):
+def test_dense_sparse_and_dual_backends_agree(gait):
     q = gait.pose(POSES_DEG[1])
     results = {
         b: StaticOptimization(gait, point_actuators=FLOOR, backend=b).solve(q)
-        for b in ("dense", "sparse")
+        for b in ("dense", "sparse", "dual")
     }
-    assert results["dense"].backend == "dense" and results["sparse"].backend == "sparse"
-    assert np.allclose(results["dense"].activations, results["sparse"].activations, atol=1e-5)
-    assert results["dense"].cost == pytest.approx(results["sparse"].cost, rel=1e-6)
+    for b, r in results.items():
+        assert r.backend == b, f"gait2354: asked for {b}, solved by {r.backend}"
+    for b in ("sparse", "dual"):
+        assert np.allclose(results["dense"].activations, results[b].activations, atol=1e-5), b
+        assert results["dense"].cost == pytest.approx(results[b].cost, rel=1e-6), b
+
+
+@pytest.mark.parametrize("pose", [{}, {"hip_flexion_r": 30, "L3_L4_FE": -10, "T6_T7_LB": 5}])
+def test_dual_method_matches_proxqp_on_the_cyclist(pose):
+    """The dual Newton method against ProxQP (sparse) on 520 muscles: same activations, same
+    cost, and KKT conditions checked independently of both."""
+    model = Model.shipped("cyclistFullBodyMuscle")
+    q = model.pose(pose)
+    out = {}
+    for b in ("dual", "sparse"):
+        so = StaticOptimization(model, point_actuators=FLOOR, backend=b)
+        problem, _ = so.build(q)
+        out[b] = (so.solve(q), problem)
+    dual, problem = out["dual"]
+    ref, _ = out["sparse"]
+    assert dual.backend == "dual" and dual.solved, f"cyclist {pose}: {dual.status}"
+    assert np.abs(dual.activations - ref.activations).max() < 1e-6, f"cyclist {pose}"
+    assert dual.cost == pytest.approx(ref.cost, rel=1e-8), f"cyclist {pose}"
+    nm, nc = problem.n_muscles, problem.n_reserves
+    x = np.concatenate(
+        [dual.activations, dual.reserve_torques, (dual.point_actuator_forces_N / 1e4).ravel()]
+    )
+    assert x.shape == (nm + nc + problem.n_point_components,)
+    assert kkt_violation(problem, x) < KKT_TOL, f"cyclist {pose}: dual solution not optimal"
+
+
+def test_dual_method_falls_back_to_proxqp(gait):
+    """A dual solve that does not converge (here: one iteration allowed) hands the problem to
+    ProxQP, and the result says so."""
+    q = gait.pose(POSES_DEG[1])
+    result = StaticOptimization(gait, point_actuators=FLOOR, backend="dual", max_iter=1).solve(q)
+    assert result.backend == "dual, then sparse"
+    assert result.status in ("solved", "max_iterations")
 
 
 @pytest.mark.parametrize("physiology", [True, False])
@@ -93,7 +128,7 @@ def test_cyclist_solves(physiology):
     so = StaticOptimization(model, point_actuators=FLOOR, use_muscle_physiology=physiology)
     result = so.solve(model.pose(hip_flexion_r=10, L3_L4_FE=-5))
     assert result.check() == [], f"cyclist, physiology={physiology}: {result.check()}"
-    assert len(result.activations) == 520 and result.backend == "sparse"
+    assert len(result.activations) == 520 and result.backend == "dual"
 
 
 @requires_opensim

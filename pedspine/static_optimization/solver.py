@@ -1,5 +1,8 @@
-"""Solve a :class:`StaticOptimizationProblem` with ProxQP (dense with box constraints, or
-sparse with the bounds as inequalities), warm-started from the previous solution.
+"""Solve a :class:`StaticOptimizationProblem`: ProxQP (dense with box constraints, or sparse
+with the bounds as inequalities), or pedspine's semismooth Newton method on the problem's dual
+(:mod:`.dual_newton`, for this problem's structure: identity Hessian, box bounds, a reserve on
+every coordinate), each warm-started from the previous solution. When the dual method does not
+converge, ProxQP (sparse) solves the problem instead.
 
 Never hangs: iterations are bounded, and a problem ProxQP cannot solve returns its status and
 residual instead of raising.
@@ -13,12 +16,15 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from .dual_newton import MAX_ITER as DUAL_MAX_ITER
+from .dual_newton import solve_dual_newton
 from .problem import StaticOptimizationProblem
 
-BACKENDS = ("dense", "sparse", "auto")
-#: Up to this many variables "auto" takes the dense backend. Measured here (median of 7 solves
-#: of the default pose): 17 variables dense 0.17 ms / sparse 0.29 ms; Gait2354's 77 variables
-#: dense 2.0 / sparse 1.8 ms; the cyclist's 635 variables dense 145 / sparse 97 ms.
+BACKENDS = ("dense", "sparse", "dual", "auto")
+#: Up to this many variables "auto" takes ProxQP's dense backend, above it the dual method.
+#: Measured here (median of 7 solves of the default pose): 17 variables dense 0.17 ms / sparse
+#: 0.29 ms; Gait2354's 77 variables dense 2.0 / sparse 1.8 ms; the cyclist's 635 variables
+#: dense 145 / sparse 97 ms; the dual method: see scripts/bench_statics.py.
 AUTO_DENSE_MAX_VARIABLES = 50
 EPS_ABS = 1e-9
 MAX_ITER = 1000
@@ -49,7 +55,7 @@ def choose_backend(problem: StaticOptimizationProblem, backend: str) -> str:
         raise InvalidValueError("backend", backend, f"one of {BACKENDS}")
     if backend != "auto":
         return backend
-    return "dense" if problem.n_variables <= AUTO_DENSE_MAX_VARIABLES else "sparse"
+    return "dense" if problem.n_variables <= AUTO_DENSE_MAX_VARIABLES else "dual"
 
 
 def _status(info) -> str:
@@ -76,15 +82,45 @@ class QPSolver:
         self.backend = backend
         self.eps_abs = eps_abs
         self.max_iter = max_iter
-        self._qp = None
-        self._key = None
+        self._multipliers: np.ndarray | None = None
 
     def solve(
         self, problem: StaticOptimizationProblem, warm_start: np.ndarray | None = None
     ) -> QPSolution:
+        """Solve ``problem``; ``warm_start`` (the previous solution, or None for a cold start)
+        also tells the dual method to start from its previous multipliers."""
+        backend = choose_backend(problem, self.backend)
+        if backend == "dual":
+            t0 = time.perf_counter()
+            try:
+                dual = solve_dual_newton(
+                    problem,
+                    self._multipliers if warm_start is not None else None,
+                    max_iter=min(self.max_iter, DUAL_MAX_ITER),
+                )
+            except np.linalg.LinAlgError:
+                dual = None
+            if dual is not None and dual.status == "solved":
+                self._multipliers = dual.multipliers
+                return QPSolution(
+                    dual.x, "solved", dual.iterations, dual.solve_time_s, dual.residual_norm, "dual"
+                )
+            fallback = self._solve_proxqp(problem, warm_start, "sparse")
+            return QPSolution(
+                fallback.x,
+                fallback.status,
+                fallback.iterations,
+                time.perf_counter() - t0,
+                fallback.residual_norm,
+                "dual, then sparse",
+            )
+        return self._solve_proxqp(problem, warm_start, backend)
+
+    def _solve_proxqp(
+        self, problem: StaticOptimizationProblem, warm_start: np.ndarray | None, backend: str
+    ) -> QPSolution:
         proxsuite = _import_proxsuite()
         proxqp = proxsuite.proxqp
-        backend = choose_backend(problem, self.backend)
         n, m = problem.n_variables, problem.A.shape[0]
         t0 = time.perf_counter()
         if backend == "dense":
