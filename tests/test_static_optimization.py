@@ -76,6 +76,19 @@ def test_solution_balances_and_is_optimal(gait, gait_so, pose):
     assert floor_y == pytest.approx(weight, rel=1e-6), f"pose {POSES_DEG[pose]}"
 
 
+def test_constraint_matrix_is_assembled_as_its_blocks():
+    """The CSC assembled from the parts' arrays equals [R' diag(F) | diag(tau_opt) | points]."""
+    import scipy.sparse as sp
+
+    from pedspine.static_optimization.problem import _columns
+
+    rng = np.random.default_rng(1)
+    arms = sp.random(7, 5, density=0.4, random_state=1, format="csr")
+    capacity, tau_opt, points = rng.uniform(1, 2, 7), rng.uniform(1, 2, 5), rng.normal(size=(5, 6))
+    expected = np.hstack([arms.T.toarray() * capacity, np.diag(tau_opt), points])
+    assert np.array_equal(_columns(arms, capacity, tau_opt, points).toarray(), expected)
+
+
 def test_dense_sparse_and_dual_backends_agree(gait):
     q = gait.pose(POSES_DEG[1])
     results = {

@@ -85,6 +85,12 @@ class StaticOptimization:
             np.array([m.min_activation for m in muscles]),
             np.array([m.max_activation for m in muscles]),
         )
+        self._names = (
+            tuple(m.name for m in muscles),
+            tuple(model.independent_coordinates),
+            tuple(pa.name for pa in self.point_actuators),
+        )
+        self._point_max_force_N = np.array([pa.max_force_N for pa in self.point_actuators])
         self._previous_x: np.ndarray | None = None
         self._data = model.pin_model.createData()
         self.last_timings_s: dict[str, float] = {}
@@ -127,7 +133,7 @@ class StaticOptimization:
             self._reserve_optimal,
             self.reserves.max_normalised,
             point_jac,
-            np.array([pa.max_force_N for pa in self.point_actuators]),
+            self._point_max_force_N,
             self._activation_bounds,
         )
         self.last_timings_s = {
@@ -159,15 +165,14 @@ class StaticOptimization:
         a = x[:nm]
         e_p = x[nm + nc :].reshape(-1, 3)
         return StaticOptimizationResult(
-            muscle_names=tuple(m.name for m in self.model.sidecar.muscles),
-            coordinate_names=tuple(self.model.independent_coordinates),
-            point_actuator_names=tuple(pa.name for pa in self.point_actuators),
+            muscle_names=self._names[0],
+            coordinate_names=self._names[1],
+            point_actuator_names=self._names[2],
             activations=a,
             muscle_forces_N=a * capacity,
             capacity_N=capacity,
             reserve_torques=x[nm : nm + nc] * self._reserve_optimal,
-            point_actuator_forces_N=e_p
-            * np.array([[pa.max_force_N] for pa in self.point_actuators]).reshape(-1, 1),
+            point_actuator_forces_N=e_p * self._point_max_force_N.reshape(-1, 1),
             tau_required=problem.b,
             status=solution.status,
             cost=problem.cost(x),

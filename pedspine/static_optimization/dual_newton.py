@@ -35,7 +35,7 @@ MAX_ITER = 50
 REFINE_STEPS = 3
 MIN_STEP = 1e-10
 #: rebuild A_F A_F' from scratch when more columns than this share change between iterations
-REBUILD_SHARE = 0.25
+REBUILD_SHARE = 0.5
 
 
 def exact_step(
@@ -47,6 +47,17 @@ def exact_step(
     ``g`` is continuous, piecewise linear and nondecreasing (slope ``2 sum v_j^2`` over the
     variables free at t), so the root is found by walking the sorted breakpoints.
     """
+    # the full step first: if no variable changes status on the way, g is linear up to t = 1
+    # and the Newton step is exact
+    free0 = (y0 > lo) & (y0 < hi)
+    y1 = y0 + v
+    free1 = (y1 > lo) & (y1 < hi)
+    if np.array_equal(free0, free1) and np.array_equal(y0 <= lo, y1 <= lo):
+        g0 = 2.0 * v @ np.clip(y0, lo, hi)
+        slope = 2.0 * (v[free0] @ v[free0])
+        t = (target - g0) / slope if slope > 0 else np.inf
+        if t <= 1.0:
+            return float(t)
     moving = v != 0
     y0, v, lo, hi = y0[moving], v[moving], lo[moving], hi[moving]
     t_lo, t_hi = (lo - y0) / v, (hi - y0) / v
@@ -76,11 +87,13 @@ def _refine(a, at, b, x, r, free, m_free, lo, hi):
     """Iterative refinement on the free variables with the active set fixed: x_F += A_F' d / 2
     with (A_F A_F' / 2) d = r. Newton's iterates are x(lam) recomputed from multipliers whose
     rounding floors the residual near 1e-9 of |b|; refining x itself removes that floor."""
-    factor = sla.cho_factor(m_free)
+    factor = sla.cho_factor(m_free, check_finite=False)
     for _ in range(REFINE_STEPS):
         x_new = x.copy()
         x_new[free] = np.clip(
-            x[free] + 0.5 * (at[free] @ sla.cho_solve(factor, r)), lo[free], hi[free]
+            x[free] + 0.5 * (at[free] @ sla.cho_solve(factor, r, check_finite=False)),
+            lo[free],
+            hi[free],
         )
         r_new = b - a @ x_new
         if np.abs(r_new).max() >= np.abs(r).max():
@@ -109,59 +122,58 @@ def solve_dual_newton(
     """Solve ``problem`` from the multipliers given (a previous frame's) or from those of the
     problem without bounds."""
     t0 = time.perf_counter()
-    # rows scaled to unit norm: the same primal problem, multipliers of comparable size (the
-    # floor actuators' rows are 1e4 times the reserves'; unscaled, rounding of the multipliers
-    # would floor the residual near 1e-6)
     a = problem.A.toarray()
-    row_scale = 1.0 / np.linalg.norm(a, axis=1)
-    a *= row_scale[:, None]
     at = a.T
-    b, lo, hi = problem.b * row_scale, problem.lower, problem.upper
-    tol = eps_rel * (1.0 + np.abs(problem.b).max(initial=0.0)) * row_scale
-
-    def primal(lam: np.ndarray) -> np.ndarray:
-        return np.clip(0.5 * (at @ lam), lo, hi)
+    b, lo, hi = problem.b, problem.lower, problem.upper
+    tol = eps_rel * (1.0 + np.abs(b).max(initial=0.0))
 
     if multipliers is None or multipliers.shape != b.shape:
-        lam = sla.cho_solve(sla.cho_factor(0.5 * (a @ at)), b)
+        lam = sla.cho_solve(sla.cho_factor(0.5 * (a @ at), check_finite=False), b)
     else:
-        lam = multipliers / row_scale
-    x = primal(lam)
+        lam = multipliers.copy()
+    y = 0.5 * (at @ lam)  # the unclipped minimiser of the Lagrangian
+    x = np.clip(y, lo, hi)
     r = b - a @ x
     free = (x > lo) & (x < hi)
     m_free = 0.5 * (a[:, free] @ at[free])
     status, it = "max_iterations", 0
     for it in range(max_iter + 1):
-        if np.all(np.abs(r) <= tol):
+        if np.abs(r).max() <= tol:
             status = "solved"
             x, r = _refine(a, at, b, x, r, free, m_free, lo, hi)
             break
         if it == max_iter:
             break
-        step = sla.cho_solve(sla.cho_factor(m_free), r)
+        try:
+            factor = sla.cho_factor(m_free, check_finite=False)
+        except np.linalg.LinAlgError:  # rounding of the rank updates: rebuild, then give up
+            m_free = 0.5 * (a[:, free] @ at[free])
+            factor = sla.cho_factor(m_free, check_finite=False)
+        step = sla.cho_solve(factor, r, check_finite=False)
         v = 0.5 * (at @ step)
-        t = exact_step(0.5 * (at @ lam), v, lo, hi, step @ b)
+        t = exact_step(y, v, lo, hi, step @ b)
         if not t > MIN_STEP:
             status = "stalled"
             break
-        lam_new = lam + t * step
-        x_new = primal(lam_new)
-        r_new = b - a @ x_new
-        lam, x, r = lam_new, x_new, r_new
+        lam = lam + t * step
+        y = y + t * v
+        x = np.clip(y, lo, hi)
+        r = b - a @ x
         free_new = (x > lo) & (x < hi)
-        entering, leaving = free_new & ~free, free & ~free_new
-        if entering.sum() + leaving.sum() > REBUILD_SHARE * free_new.sum():
+        changed = free_new != free
+        n_changed = int(changed.sum())
+        if n_changed > REBUILD_SHARE * free_new.sum():
             m_free = 0.5 * (a[:, free_new] @ at[free_new])
-        else:
-            m_free = (
-                m_free + 0.5 * (a[:, entering] @ at[entering]) - 0.5 * (a[:, leaving] @ at[leaving])
-            )
+        elif n_changed:
+            sign = np.where(free_new[changed], 0.5, -0.5)
+            cols = a[:, changed]
+            m_free = m_free + (cols * sign) @ cols.T
         free = free_new
     return DualNewtonSolution(
         x,
-        lam * row_scale,
+        lam,
         status,
         it,
         time.perf_counter() - t0,
-        float(np.linalg.norm(r / row_scale)),
+        float(np.linalg.norm(r)),
     )

@@ -46,6 +46,31 @@ class StaticOptimizationProblem:
         return float(x @ x)
 
 
+def _columns(
+    arms: sp.csr_matrix, capacity_N: np.ndarray, reserve_optimal: np.ndarray, points: np.ndarray
+) -> sp.csc_matrix:
+    """``[R' diag(F) | diag(tau_opt) | points]`` as CSC, assembled from its parts' arrays: the
+    CSR arrays of R are the CSC arrays of R'; a reserve column has one entry; point actuator
+    columns are dense."""
+    n_c = arms.shape[1]
+    n_m, n_r, n_p = arms.shape[0], len(reserve_optimal), points.shape[1]
+    per_muscle = np.diff(arms.indptr)
+    data = np.concatenate(
+        [arms.data * np.repeat(capacity_N, per_muscle), reserve_optimal, points.ravel(order="F")]
+    )
+    indices = np.concatenate([arms.indices, np.arange(n_r), np.tile(np.arange(n_c), n_p)]).astype(
+        np.int32
+    )
+    indptr = np.concatenate(
+        [
+            arms.indptr,
+            arms.indptr[-1] + 1 + np.arange(n_r),
+            arms.indptr[-1] + n_r + n_c * (1 + np.arange(n_p)),
+        ]
+    ).astype(np.int32)
+    return sp.csc_matrix((data, indices, indptr), shape=(n_c, n_m + n_r + n_p))
+
+
 def build_problem(
     moment_arms: sp.csr_matrix,
     capacity_N: np.ndarray,
@@ -70,12 +95,10 @@ def build_problem(
             optimisation bounds each muscle by its min/max control (0.01 for Thelen2003).
     """
     n_m, n_c = moment_arms.shape
-    muscles = (moment_arms.T @ sp.diags(capacity_N)).tocsc()
-    reserves = sp.diags(reserve_optimal, format="csc")
     n_p = point_jacobians.shape[0]
     jp = point_jacobians.transpose(2, 0, 1).reshape(n_c, 3 * n_p)
-    points = sp.csc_matrix(jp * np.repeat(point_max_force_N, 3)[None, :])
-    A = sp.hstack([muscles, reserves, points], format="csc")
+    points = jp * np.repeat(point_max_force_N, 3)[None, :]
+    A = _columns(moment_arms.tocsr(), capacity_N, np.asarray(reserve_optimal, dtype=float), points)
     bound = UNBOUNDED if not np.isfinite(reserve_bound) else reserve_bound
     a_low, a_high = activation_bounds or (np.zeros(n_m), np.ones(n_m))
     lower = np.concatenate([a_low, np.full(n_c, -bound), -np.ones(3 * n_p)])
