@@ -5,8 +5,10 @@ cyclist model (520 muscles, 115 degrees of freedom; max isometric force as capac
 Millard2012 physiology is not implemented, and the same for OpenSim), over the same static
 poses, with the same reserves (1 N·m per coordinate) and floor point actuators (10 kN):
 
-* pedspine per-pose time, split into moment arms (+ capacities), inverse dynamics, QP assembly
-  and the QP (ProxQP dense and sparse, and pedspine's dual Newton method, all measured);
+* pedspine per-pose time along the sequence of poses, each solve warm-started from the one
+  before (and the dual method also with cold starts), split into moment arms (+ capacities),
+  inverse dynamics, QP assembly and the QP (ProxQP dense and sparse, and pedspine's dual
+  Newton method, all measured);
 * OpenSim's StaticOptimization (AnalyzeTool on each held pose) per-pose time, and the ratio;
 * activation agreement where both converge: max |a_pedspine - a_OpenSim|.
 
@@ -47,7 +49,7 @@ def floor_actuators():
     ]
 
 
-def time_pedspine(model, poses, physiology: bool, backend: str, repeat: int):
+def time_pedspine(model, poses, physiology: bool, backend: str, repeat: int, warm: bool = True):
     from pedspine.static_optimization import StaticOptimization
 
     so = StaticOptimization(
@@ -59,7 +61,7 @@ def time_pedspine(model, poses, physiology: bool, backend: str, repeat: int):
         results = []
         for q in poses:
             t0 = time.perf_counter()
-            results.append(so.solve(q))
+            results.append(so.solve(q, warm_start=warm))
             timings["total"].append(time.perf_counter() - t0)
             for k, v in so.last_timings_s.items():
                 timings[k].append(v)
@@ -72,8 +74,10 @@ def bench_model(label, model, osim_path, physiology, repeat, n_opensim, tmp):
     poses = [model.pose({k: v for k, v in p.items() if k in model.coordinates}) for p in POSES_DEG]
     rows = []
     best = None
-    for backend in ("dense", "sparse", "dual"):
-        results, ms = time_pedspine(model, poses, physiology, backend, repeat)
+    for backend, warm in (("dense", True), ("sparse", True), ("dual", True), ("dual", False)):
+        results, ms = time_pedspine(model, poses, physiology, backend, repeat, warm)
+        if not warm:
+            backend = "dual, cold starts"
         solved = sum(r.solved for r in results)
         print(
             f"{label} pedspine [{backend}]: median per pose {ms['total']:.2f} ms (moment arms "

@@ -112,25 +112,38 @@ class DualNewtonSolution:
     residual_norm: float
 
 
+def _start(a, at, b, lo, hi, warm_start: np.ndarray | None) -> np.ndarray:
+    """Starting multipliers: Newton's step from the active set of ``warm_start`` (a previous
+    frame's solution: its free variables free, the others at their bounds), or, without one,
+    the multipliers of the problem without bounds."""
+    if warm_start is not None and warm_start.shape == lo.shape:
+        free = (warm_start > lo) & (warm_start < hi)
+        fixed = np.where(free, 0.0, np.clip(warm_start, lo, hi))
+        try:
+            m = sla.cho_factor(0.5 * (a[:, free] @ at[free]), check_finite=False)
+            return sla.cho_solve(m, b - a @ fixed, check_finite=False)
+        except np.linalg.LinAlgError:
+            pass
+    return sla.cho_solve(sla.cho_factor(0.5 * (a @ at), check_finite=False), b)
+
+
 def solve_dual_newton(
     problem: StaticOptimizationProblem,
-    multipliers: np.ndarray | None = None,
+    warm_start: np.ndarray | None = None,
     *,
     eps_rel: float = EPS_REL,
     max_iter: int = MAX_ITER,
 ) -> DualNewtonSolution:
-    """Solve ``problem`` from the multipliers given (a previous frame's) or from those of the
-    problem without bounds."""
+    """Solve ``problem``, warm-started from the active set of a previous solution if given
+    (along a sequence of frames this takes a few iterations where the previous frame's
+    multipliers would take tens)."""
     t0 = time.perf_counter()
     a = problem.A.toarray()
     at = a.T
     b, lo, hi = problem.b, problem.lower, problem.upper
     tol = eps_rel * (1.0 + np.abs(b).max(initial=0.0))
 
-    if multipliers is None or multipliers.shape != b.shape:
-        lam = sla.cho_solve(sla.cho_factor(0.5 * (a @ at), check_finite=False), b)
-    else:
-        lam = multipliers.copy()
+    lam = _start(a, at, b, lo, hi, warm_start)
     y = 0.5 * (at @ lam)  # the unclipped minimiser of the Lagrangian
     x = np.clip(y, lo, hi)
     r = b - a @ x

@@ -82,26 +82,21 @@ class QPSolver:
         self.backend = backend
         self.eps_abs = eps_abs
         self.max_iter = max_iter
-        self._multipliers: np.ndarray | None = None
 
     def solve(
         self, problem: StaticOptimizationProblem, warm_start: np.ndarray | None = None
     ) -> QPSolution:
-        """Solve ``problem``; ``warm_start`` (the previous solution, or None for a cold start)
-        also tells the dual method to start from its previous multipliers."""
+        """Solve ``problem``, warm-started from ``warm_start`` (the previous solution) if given."""
         backend = choose_backend(problem, self.backend)
         if backend == "dual":
             t0 = time.perf_counter()
             try:
                 dual = solve_dual_newton(
-                    problem,
-                    self._multipliers if warm_start is not None else None,
-                    max_iter=min(self.max_iter, DUAL_MAX_ITER),
+                    problem, warm_start, max_iter=min(self.max_iter, DUAL_MAX_ITER)
                 )
             except np.linalg.LinAlgError:
                 dual = None
             if dual is not None and dual.status == "solved":
-                self._multipliers = dual.multipliers
                 return QPSolution(
                     dual.x, "solved", dual.iterations, dual.solve_time_s, dual.residual_norm, "dual"
                 )
