@@ -233,3 +233,39 @@ def test_bad_input_is_rejected_before_solving(gait):
         HeldMass("torso", (0, 0, 0), math.inf)
     with pytest.raises(InvalidValueError, match="backend"):
         StaticOptimization(gait, backend="cvxpy")
+
+
+def test_exact_step_is_the_root_of_the_directional_derivative():
+    """exact_step against the function it solves, evaluated directly, on seeded random data
+    (boxes with infinite and finite bounds, steps that cross many breakpoints)."""
+    from pedspine.static_optimization.dual_newton import exact_step
+
+    rng = np.random.default_rng(7)
+    for trial in range(50):
+        n = 40
+        lo = np.where(rng.random(n) < 0.2, -1e12, rng.uniform(-1, 0, n))
+        hi = np.where(rng.random(n) < 0.2, 1e12, rng.uniform(0, 1, n))
+        y0, v = rng.normal(size=n), rng.normal(size=n)
+
+        def g(t, y0=y0, v=v, lo=lo, hi=hi):
+            return 2.0 * v @ np.clip(y0 + t * v, lo, hi)
+
+        target = g(0.0) + rng.uniform(0.01, 5.0)  # g is nondecreasing: a root exists for t > 0
+        t = exact_step(y0, v, lo, hi, target)
+        assert t > 0 and g(t) == pytest.approx(target, abs=1e-9), f"trial {trial}: t = {t}"
+
+
+def test_dual_warm_start_from_the_active_set():
+    """Warm-started from another pose's solution, the dual method reaches the cold-start
+    solution in fewer Newton steps."""
+    from pedspine.static_optimization.dual_newton import solve_dual_newton
+
+    model = Model.shipped("cyclistFullBodyMuscle")
+    so = StaticOptimization(model, point_actuators=FLOOR, use_muscle_physiology=False)
+    before, _ = so.build(model.pose(hip_flexion_r=20, hip_flexion_l=20))
+    after, _ = so.build(model.pose(hip_adduction_r=5, hip_rotation_l=-10))
+    previous = solve_dual_newton(before)
+    cold, warm = solve_dual_newton(after), solve_dual_newton(after, previous.x)
+    assert cold.status == warm.status == "solved"
+    assert np.abs(cold.x - warm.x).max() < 1e-8, "warm and cold solutions differ"
+    assert warm.iterations < cold.iterations, (warm.iterations, cold.iterations)
