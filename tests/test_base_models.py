@@ -331,6 +331,15 @@ def test_every_wrapping_muscle_is_accounted_for(name):
             assert "SUP_" in r["reason"], r  # the supinator was removed for wrapping
 
 
+@pytest.mark.parametrize("name", BASE_MODELS)
+def test_muscles_are_paired_left_and_right(name):
+    """Every muscle group has as many right as left fascicles and none on no side (midline
+    bodies' muscles take the side their points lie on)."""
+    groups = report(name)["muscles_per_group_and_side"]
+    odd = {g: n for g, n in groups.items() if n.get("none") or n.get("r") != n.get("l")}
+    assert not odd, f"{name}: unpaired muscle groups {odd}"
+
+
 def test_rib_cage_moves_with_the_thoracic_spine():
     """Rib and sternum coordinates are locked: flexing T6/T7 moves rib 7 with thoracic7."""
     model = Model.shipped("adult_male")

@@ -39,8 +39,15 @@ def muscle_group(name: str) -> str:
     return head.rstrip("0123456789") or head
 
 
+#: a muscle on midline bodies is on the right (OpenSim's +z) or left when its path points lie
+#: on average this far (m) off the sagittal plane of their body frames
+MIDLINE_TOLERANCE_M = 1e-3
+
+
 def muscle_side(muscle: Muscle) -> str:
-    """'r', 'l' or 'none': from the name's suffix, else from the bodies the path attaches to."""
+    """'r', 'l' or 'none': from the name's suffix, else from the bodies the path attaches to,
+    else (midline bodies such as vertebrae) from the side of the sagittal plane its points lie
+    on, on average (OpenSim's z axis points to the right)."""
     m = _SIDE_OF_NAME.search(muscle.name)
     if m:
         return m.group(1).lower()
@@ -51,6 +58,11 @@ def muscle_side(muscle: Muscle) -> str:
             sides[b.group(1).lower()] += 1
     if sides and (len(sides) == 1 or sides.most_common(2)[0][1] > sides.most_common(2)[1][1]):
         return sides.most_common(1)[0][0]
+    z = float(np.mean([p.location_m[2] for p in muscle.path]))
+    if z > MIDLINE_TOLERANCE_M:
+        return "r"
+    if z < -MIDLINE_TOLERANCE_M:
+        return "l"
     return "none"
 
 
