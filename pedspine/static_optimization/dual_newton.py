@@ -14,9 +14,12 @@ negative definite and Newton's step is always defined; the step length maximises
 along it exactly (it is piecewise quadratic: :func:`exact_step`).
 
 ``x(lam)`` satisfies the bounds and stationarity exactly for any ``lam``, so the primal residual
-``|A x - b|`` is the whole KKT error: the method stops when it is below the tolerance.
+``|A x - b|`` is the whole KKT error: the method stops when it is below the tolerance, then
+refines x on the free variables (the multipliers' rounding would otherwise floor the residual
+near 1e-9 of ``|b|``). A warm start begins from a previous solution's active set.
 It is pedspine's fast path for this one structure; ProxQP (:mod:`.solver`) solves the general
-case and is the fallback when this method does not converge.
+case and is the fallback when this method does not converge (status ``max_iterations`` or
+``stalled``, or a Hessian that is not definite when bounded reserves reach their bounds).
 """
 
 from __future__ import annotations
