@@ -6,9 +6,13 @@ thickness (``l_f sin(alpha) = l_0 sin(alpha_0)``), the active force-length curve
 muscle's own type at zero velocity, projected on the tendon:
 ``F = F_0 * f_L(l_f / l_0) * cos(alpha)``. Passive fibre forces are left out, as OpenSim's
 static optimisation leaves them out. Without physiology the capacity is plain ``F_0``.
-One exception follows OpenSim 4.6 to the letter: for DeGrooteFregly2016Muscle and
-Millard2012EquilibriumMuscle it reports the active force along the fibre (without the
-cos(alpha) projection), and so does pedspine.
+Two exceptions follow OpenSim 4.6 to the letter, because its static optimisation uses them:
+DeGrooteFregly2016Muscle reports the active force along the fibre (no cos(alpha)), and
+Millard2012EquilibriumMuscle projects it with the pennation angle its pennation model computes
+from the *normalised* fibre length (``calcPennationAngle(lceN)`` in
+``Millard2012EquilibriumMuscle::calcActiveFiberForceAlongTendon``), i.e. with
+``cos(asin(h / (l_f / l_0)))``, ``h = l_0 sin(alpha_0)`` in metres: a factor close to 1
+(0.997 for the cyclist model's gluteus maximus, whose true cos(alpha) is 0.88).
 
 Active force-length curves (normalised fibre length -> multiplier):
 
@@ -40,6 +44,8 @@ THELEN_KSHAPE_ACTIVE_DEFAULT = 0.45
 #: Force): a Thelen2003 fibre beyond the maximum pennation angle acos(0.1) produces no force
 #: along the tendon; DeGrooteFregly2016 clamps the normalised fibre length to [0.2, 1.8].
 THELEN_MIN_COS_PENNATION = 0.1
+#: sin of OpenSim's default maximum pennation angle acos(0.1) of a Millard2012 muscle
+MILLARD_MAX_SIN = float(np.sqrt(1.0 - 0.1**2))
 DE_GROOTE_NORM_FIBER_LENGTH_RANGE = (0.2, 1.8)
 DE_GROOTE_2016_ACTIVE = (
     (0.8150671134243542, 1.055033428970575, 0.162384573599574, 0.063303448465465),
@@ -167,6 +173,7 @@ class MuscleCapacity:
         types = [m.type for m in muscles]
         self._thelen = np.array([t == "Thelen2003Muscle" for t in types])
         self._degroote = np.array([t == "DeGrooteFregly2016Muscle" for t in types])
+        self._millard = np.array([t == "Millard2012EquilibriumMuscle" for t in types])
         # one Millard curve per distinct parameter set (models mostly share OpenSim's defaults)
         keys = [
             tuple(m.properties.get(k, v) for k, v in MILLARD_ACTIVE_DEFAULTS.items())
@@ -208,7 +215,13 @@ class MuscleCapacity:
         fl[self._degroote] = de_groote_active_force_length(
             np.clip(norm[self._degroote], lo, hi), self._width[self._degroote]
         )
-        # OpenSim 4.6's DeGrooteFregly2016 and Millard2012 muscles report their active force
-        # along the fibre (no cos(alpha)) to static optimisation; pedspine does the same.
+        # what OpenSim 4.6 reports to static optimisation (module docstring): Thelen2003 the
+        # force along the tendon, DeGrooteFregly2016 along the fibre, Millard2012 projected
+        # with the angle of the normalised fibre length
         projection = np.where(self._thelen, cos_alpha, 1.0)
+        millard = self._millard
+        h, n = self.height_m[millard], norm[millard]
+        ratio = np.divide(h, n, out=np.zeros_like(h), where=n > 0)  # a slack fibre: h = n = 0
+        sin_normalised = np.clip(ratio, 0.0, MILLARD_MAX_SIN)
+        projection[millard] = np.sqrt(1.0 - sin_normalised**2)
         return self.f0_N * fl * projection

@@ -14,7 +14,6 @@ from pedspine.muscle_capacity import (
 )
 
 CAPACITY_TOL_N = 1e-8
-MILLARD_REL_TOL = 0.005  # measured: 0.31% on the cyclist model at its default pose
 
 
 @requires_opensim
@@ -66,19 +65,11 @@ def test_capacity_matches_opensim(name, tmp_path):
         # a path shorter than its tendon's slack length has no rigid-tendon state: OpenSim
         # then reports a fibre with a negative pennation cosine; such muscles are not compared
         taut = lengths > np.array([m.tendon_slack_length_m for m in muscles])
-        millard = np.array([m.type == "Millard2012EquilibriumMuscle" for m in muscles])
-        err = np.where(taut & ~millard, np.abs(ours - theirs), 0.0)
+        err = np.where(taut, np.abs(ours - theirs), 0.0)
         i = int(np.argmax(err))
         assert err[i] < CAPACITY_TOL_N + 1e-12 * abs(theirs[i]), (
             f"{name} pose {k}: {muscles[i].name} ({muscles[i].type}) {ours[i]} N vs OpenSim "
             f"{theirs[i]} N"
-        )
-        # Millard2012: the curve is exact (test below), the capacity within MILLARD_REL_TOL; the
-        # source of the remaining difference is not identified yet (see docs/statics.md)
-        rel = np.where(taut & millard, np.abs(ours - theirs) / np.maximum(theirs, 1.0), 0.0)
-        j = int(np.argmax(rel))
-        assert rel[j] < MILLARD_REL_TOL, (
-            f"{name} pose {k}: {muscles[j].name} {ours[j]} N vs OpenSim {theirs[j]} N"
         )
 
 
@@ -109,6 +100,20 @@ def test_capacity_invariants():
     assert np.all(cap.capacity_N(lts + 0.6 * l0) < at_optimum)
     assert np.all(cap.capacity_N(lts + 1.4 * l0) < at_optimum)
     assert np.allclose(MuscleCapacity(muscles, use_muscle_physiology=False).capacity_N(lts), f0)
+
+
+@pytest.mark.parametrize("model_name", ["cyclistFullBodyMuscle", "adult_male"])
+def test_capacity_is_finite_for_slack_paths(model_name):
+    """Paths at and below their tendon's slack length (fibre length 0 where the pennation is 0)
+    give finite capacities for every muscle type."""
+    muscles = Model.shipped(model_name).sidecar.muscles
+    cap = MuscleCapacity(muscles)
+    lts = np.array([m.tendon_slack_length_m for m in muscles])
+    for lengths in (lts, 0.5 * lts):
+        out = cap.capacity_N(lengths)
+        assert np.all(np.isfinite(out)) and np.all(out >= 0), (
+            f"{model_name}: {out[~np.isfinite(out)]}"
+        )
 
 
 @requires_opensim
