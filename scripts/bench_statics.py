@@ -1,8 +1,9 @@
 """Benchmark: static optimisation per pose, pedspine beside OpenSim 4.6's StaticOptimization.
 
 On Gait2354 (imported with tangent knee approximations, exact at straight knees) and the
-cyclist model (520 muscles, 115 degrees of freedom; max isometric force as capacity, since
-Millard2012 physiology is not implemented, and the same for OpenSim), over the same static
+cyclist model (520 muscles, 115 degrees of freedom; max isometric force as capacity on both
+sides, so that the comparison does not hang on the fibre lengths of the 66 muscles OpenSim
+wraps and pedspine does not), over the same static
 poses, with the same reserves (1 N·m per coordinate) and floor point actuators (10 kN):
 
 * pedspine per-pose time along the sequence of poses, each solve warm-started from the one
