@@ -30,10 +30,15 @@ def import_opensim():
 class OpenSimPeer:
     """An OpenSim model with all forces switched off (gravity only) and helpers to pose it."""
 
-    def __init__(self, osim_path: str | Path, *, forces: bool = False):
+    def __init__(self, osim_path, *, forces: bool = False):
+        """``osim_path``: an .osim file, or an ``opensim.Model`` already in memory (e.g. one
+        just scaled, whose printed file would round its numbers)."""
         osim = import_opensim()
         self.osim = osim
-        self.model = osim.Model(str(osim_path))
+        if isinstance(osim_path, (str, Path)):
+            self.model = osim.Model(str(osim_path))
+        else:
+            self.model = osim_path
         if not forces:
             fs = self.model.getForceSet()
             for i in range(fs.getSize()):
