@@ -6,7 +6,9 @@ Jacobians of the bodies the paths attach to: a path point k on body b moves with
 ``J_k = Jv_b - [r_k]x Jw_b`` (``r_k`` from the body origin to the point, world axes), and
 ``dL/dq = sum_k c_k . J_k`` with ``c_k = u_in - u_out`` the unit vectors of the segments that end
 and start at k. Grouping the points of a muscle by body gives one spatial force per
-(muscle, body) pair, ``w = [sum c_k; sum r_k x c_k]``, and ``dL/dq = sum_b w_b . J_b``.
+(muscle, body) pair, ``w = [sum c_k; sum r_k x c_k]``, and ``dL/dq = sum_b w_b . J_b``,
+evaluated only on the pattern's entries (each a short sum over the muscle's pairs whose body
+the coordinate moves, precomputed as flat index arrays).
 Moving points add ``c_k . R_b dloc/dq`` on their own coordinate; mimic joints are folded into
 their independent coordinate by Pinocchio, and Pinocchio's q is mapped to the coordinates
 (``q_pin = multiplier * q + offset``).
@@ -105,15 +107,6 @@ class MuscleGeometry:
         self._point_to_pair = sp.csr_matrix(
             (np.ones(n_points), (pair_of_point, np.arange(n_points))), shape=(n_pairs, n_points)
         )
-        # (muscle, 6 * body + component) layout of the pair forces, in CSR order
-        rows = np.repeat([m for m, _ in pairs], 6)
-        cols = 6 * np.repeat([b for _, b in pairs], 6) + np.tile(np.arange(6), n_pairs)
-        layout = sp.csr_matrix(
-            (np.arange(6 * n_pairs, dtype=float), (rows, cols)),
-            shape=(self.n_muscles, 6 * len(bodies)),
-        )
-        self._force_layout = (layout.indices, layout.indptr, layout.data.astype(int))
-
         # the skeleton's pattern: coordinates that move some but not all of a muscle's bodies
         dofs_of_body = []
         for f in self._frame_ids:
@@ -146,6 +139,27 @@ class MuscleGeometry:
         self._csr_indptr = pattern.indptr
         self._csr_indices = pattern.indices
         self._csr_order = pattern.data.astype(int)  # position in (rows, cols) of each entry
+        self._pattern_entry = {(r, c): e for e, (r, c) in enumerate(zip(rows, cols, strict=True))}
+        # each pattern entry (muscle, coordinate) sums w_pair . J_body[:, coordinate] over the
+        # muscle's (muscle, body) pairs whose body the coordinate moves: flattened here
+        entry, pair_ix, body_ix, coord_ix = [], [], [], []
+        for pi, (mi, bi) in enumerate(pairs):
+            for c in dofs_of_body[bi]:
+                e = self._pattern_entry.get((mi, c))
+                if e is not None:
+                    entry.append(e)
+                    pair_ix.append(pi)
+                    body_ix.append(bi)
+                    coord_ix.append(c)
+        self._sum_entry = np.array(entry, dtype=int)
+        self._sum_pair = np.array(pair_ix, dtype=int)
+        # flat index into the (bodies, 6, nv) Jacobian stack of each term's 6 components, and
+        # the coordinate's dq_pin/dq
+        v_of = self._col_to_v[np.array(coord_ix, dtype=int)]
+        self._sum_flat = (np.array(body_ix, dtype=int)[:, None] * 6 + np.arange(6)) * pm.nv + v_of[
+            :, None
+        ]
+        self._sum_scale = self._col_scale[np.array(coord_ix, dtype=int)]
         self._data = pm.createData()
         self._pin = pin
 
@@ -236,13 +250,15 @@ class MuscleGeometry:
             axis=1,
         )
         w = self._point_to_pair @ np.hstack([c, np.cross(r, c)])  # (pairs, 6)
-        indices, indptr, order = self._force_layout
-        forces = sp.csr_matrix(
-            (w.ravel()[order], indices, indptr), shape=(self.n_muscles, 6 * len(self._frame_ids))
+        # dL/dq entries: w_pair . J_body[:, v] per term, scaled from Pinocchio's q to the
+        # coordinates, summed into the pattern's entries
+        terms = np.einsum(
+            "ij,ij->i",
+            np.take(w, self._sum_pair, axis=0),
+            np.take(jac.ravel(), self._sum_flat),
         )
-        # Jacobian columns reordered and scaled from Pinocchio's q to the coordinates
-        jac_coordinates = self.to_coordinate_columns(jac.reshape(-1, pm.nv))
-        dl = forces @ jac_coordinates  # dL/dq, (muscles, coordinates)
+        terms *= self._sum_scale
+        dl = np.bincount(self._sum_entry, weights=terms, minlength=len(self._pattern_rows))
         col = self._col
         for k, derivs in dloc.items():
             if not active[k]:
@@ -251,8 +267,9 @@ class MuscleGeometry:
             for coordinate, dloc_dc in derivs:
                 ind, scale = self._moving_derivative(coordinate, values)
                 if ind in col:
-                    dl[m, col[ind]] += scale * float(c[k] @ (rot[b[k]] @ dloc_dc))
-        values_sparse = -dl[self._pattern_rows, self._pattern_cols][self._csr_order]
+                    e = self._pattern_entry[(int(m), col[ind])]
+                    dl[e] += scale * float(c[k] @ (rot[b[k]] @ dloc_dc))
+        values_sparse = -dl[self._csr_order]
         arms = sp.csr_matrix(
             (values_sparse, self._csr_indices, self._csr_indptr),
             shape=(self.n_muscles, self.n_coordinates),

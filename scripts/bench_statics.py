@@ -6,6 +6,7 @@ sides, so that the comparison does not hang on the fibre lengths of the 66 muscl
 wraps and pedspine does not), over the same static
 poses, with the same reserves (1 N·m per coordinate) and floor point actuators (10 kN):
 
+* the adult base models too (``--models adult_male``), pedspine only, muscle physiology on;
 * pedspine per-pose time along the sequence of poses, each solve warm-started from the one
   before (and the dual method also with cold starts), split into moment arms (+ capacities),
   inverse dynamics, QP assembly and the QP (ProxQP dense and sparse, and pedspine's dual
@@ -106,6 +107,9 @@ def bench_model(label, model, osim_path, physiology, repeat, n_opensim, tmp):
         print(f"{label}: OpenSim peer not measured ({exc})")
         return rows
     k = min(n_opensim, len(poses))
+    if osim_path is None:
+        print(f"{label}: no OpenSim model to compare with")
+        return rows
     if k == 0:
         print(f"{label}: OpenSim peer not measured (0 poses asked for)")
         return rows
@@ -163,7 +167,11 @@ def main(argv: list[str] | None = None) -> int:
         help="poses OpenSim solves on the cyclist model (about 2 min each here)",
     )
     parser.add_argument(
-        "--models", nargs="+", default=["gait2354", "cyclist"], choices=["gait2354", "cyclist"]
+        "--models",
+        nargs="+",
+        default=["gait2354", "cyclist", "adult_male"],
+        choices=["gait2354", "cyclist", "adult_male", "adult_female"],
+        help="adult_male/adult_female: the base models, pedspine only (no OpenSim model of them)",
     )
     parser.add_argument("--csv", type=Path, default=REPO / "out" / "bench_statics.csv")
     parser.add_argument("--shared", type=Path, default=SHARED)
@@ -191,6 +199,10 @@ def main(argv: list[str] | None = None) -> int:
                 args.opensim_poses_cyclist,
                 tmp,
             )
+        for name in ("adult_male", "adult_female"):
+            if name in args.models:
+                base = Model.shipped(name)
+                rows += bench_model(name, base, None, True, args.repeat, 0, tmp)
     args.csv.parent.mkdir(parents=True, exist_ok=True)
     with args.csv.open("w", newline="") as fh:
         fields = sorted({k for r in rows for k in r}, key=lambda k: (k != "model", k))
