@@ -67,7 +67,6 @@ MILLARD_ACTIVE_DEFAULTS = {
     "active_force_length_shallow_ascending_slope": 0.8616,
     "active_force_length_minimum_value": 0.1,
 }
-_BINOMIAL_5 = np.array([1.0, 5.0, 10.0, 10.0, 5.0, 1.0])
 
 
 def _corner_points(x0, y0, dydx0, x1, y1, dydx1, c):
@@ -84,17 +83,38 @@ def _corner_points(x0, y0, dydx0, x1, y1, dydx1, c):
     return np.array([x0, xa, xa, xb, xb, x1]), np.array([y0, ya, ya, yb, yb, y1])
 
 
-def _bezier(u: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Quintic Bezier at parameters u (n,) with per-row control points (n, 6)."""
-    k = np.arange(6)
-    basis = _BINOMIAL_5 * u[:, None] ** k * (1.0 - u[:, None]) ** (5 - k)
-    return np.sum(basis * points, axis=1)
+#: power-basis coefficients (rows: u^0 .. u^5) of the quintic Bernstein basis
+_BERNSTEIN_TO_POWER = np.array(
+    [
+        [1, 0, 0, 0, 0, 0],
+        [-5, 5, 0, 0, 0, 0],
+        [10, -20, 10, 0, 0, 0],
+        [-10, 30, -30, 10, 0, 0],
+        [5, -20, 30, -20, 5, 0],
+        [-1, 5, -10, 10, -5, 1],
+    ],
+    dtype=float,
+)
+
+
+def _horner(coefficients: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Polynomial with per-row coefficients (n, d+1), lowest degree first, at u (n,)."""
+    out = coefficients[:, -1].copy()
+    for k in range(coefficients.shape[1] - 2, -1, -1):
+        out = out * u + coefficients[:, k]
+    return out
 
 
 class MillardActiveForceLength:
-    """Millard et al. (2013) active force-length curve (OpenSim's ActiveForceLengthCurve)."""
+    """Millard et al. (2013) active force-length curve (OpenSim's ActiveForceLengthCurve).
 
-    BISECTIONS = 60  # u to 1e-18: far below double precision of the curve
+    Each section is a quintic Bezier (x(u), y(u)); x(u) increases on [0, 1], so the curve at x
+    is y(u*) with x(u*) = x: u* starts from a table of x(u) and is polished by Newton steps on
+    the power-basis polynomials.
+    """
+
+    TABLE_SIZE = 257
+    NEWTON_STEPS = 4  # from a table error below 1e-5 in u: quadratic convergence to 1e-16
 
     def __init__(
         self,
@@ -130,6 +150,13 @@ class MillardActiveForceLength:
         ]
         self.x_points = np.array([s[0] for s in sections])  # (5, 6)
         self.y_points = np.array([s[1] for s in sections])
+        self._x_poly = self.x_points @ _BERNSTEIN_TO_POWER.T  # (5, 6), u^0 first
+        self._y_poly = self.y_points @ _BERNSTEIN_TO_POWER.T
+        self._dx_poly = self._x_poly[:, 1:] * np.arange(1, 6)
+        self._u_table = np.linspace(0.0, 1.0, self.TABLE_SIZE)
+        self._x_table = np.array(
+            [_horner(np.tile(p, (self.TABLE_SIZE, 1)), self._u_table) for p in self._x_poly]
+        )
         self.x_range = (x0, x3)
         self.minimum_value = ylow
 
@@ -141,14 +168,18 @@ class MillardActiveForceLength:
             return out
         xi = x[inside]
         section = np.clip(np.searchsorted(self.x_points[:, 5], xi), 0, 4)
-        px, py = self.x_points[section], self.y_points[section]
-        lo, hi = np.zeros_like(xi), np.ones_like(xi)
-        for _ in range(self.BISECTIONS):  # x(u) increases on every section
-            mid = 0.5 * (lo + hi)
-            below = _bezier(mid, px) < xi
-            lo = np.where(below, mid, lo)
-            hi = np.where(below, hi, mid)
-        out[inside] = _bezier(0.5 * (lo + hi), py)
+        u = np.empty_like(xi)
+        for k in range(5):
+            at = section == k
+            if np.any(at):
+                u[at] = np.interp(xi[at], self._x_table[k], self._u_table)
+        xp, dxp = self._x_poly[section], self._dx_poly[section]
+        for _ in range(self.NEWTON_STEPS):
+            slope = _horner(dxp, u)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                step = np.where(slope > 0, (_horner(xp, u) - xi) / slope, 0.0)
+            u = np.clip(u - step, 0.0, 1.0)
+        out[inside] = _horner(self._y_poly[section], u)
         return out
 
 

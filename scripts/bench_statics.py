@@ -70,10 +70,13 @@ def time_pedspine(model, poses, physiology: bool, backend: str, repeat: int, war
     return results, {k: 1e3 * statistics.median(v) for k, v in timings.items()}
 
 
-def bench_model(label, model, osim_path, physiology, repeat, n_opensim, tmp):
-    from pedspine.opensim_peer import import_opensim, static_optimization
+def bench_poses(model):
+    return [model.pose({k: v for k, v in p.items() if k in model.coordinates}) for p in POSES_DEG]
 
-    poses = [model.pose({k: v for k, v in p.items() if k in model.coordinates}) for p in POSES_DEG]
+
+def time_model(label, model, physiology, repeat):
+    """pedspine's timings of every backend on one model: (CSV rows, the fastest's results)."""
+    poses = bench_poses(model)
     rows = []
     best = None
     for backend, warm in (("dense", True), ("sparse", True), ("dual", True), ("dual", False)):
@@ -101,6 +104,15 @@ def bench_model(label, model, osim_path, physiology, repeat, n_opensim, tmp):
         f"{label}: faster backend {backend}; target median < {TARGET_MS} ms: "
         f"{'met' if ms['total'] < TARGET_MS else 'NOT met'}"
     )
+    return rows, best
+
+
+def compare_with_opensim(label, model, osim_path, physiology, n_opensim, tmp, rows, best):
+    """OpenSim's StaticOptimization on the same poses: time, ratio and agreement (rows updated)."""
+    from pedspine.opensim_peer import import_opensim, static_optimization
+
+    poses = bench_poses(model)
+    results, ms, _ = best
     try:
         import_opensim()
     except ImportError as exc:
@@ -183,26 +195,27 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
+        # (label, model, OpenSim file, muscle physiology, poses OpenSim solves)
+        jobs = []
         if "gait2354" in args.models:
             gait = Model.load(
                 import_osim(gait_osim, Path(tmp) / "gait", approximation="tangent").sidecar_path
             )
-            rows += bench_model("gait2354", gait, gait_osim, True, args.repeat, len(POSES_DEG), tmp)
+            jobs.append(("gait2354", gait, gait_osim, True, len(POSES_DEG)))
         if "cyclist" in args.models:
             cyclist = Model.shipped("cyclistFullBodyMuscle")
-            rows += bench_model(
-                "cyclist",
-                cyclist,
-                cyclist_osim,
-                False,
-                args.repeat,
-                args.opensim_poses_cyclist,
-                tmp,
-            )
+            jobs.append(("cyclist", cyclist, cyclist_osim, False, args.opensim_poses_cyclist))
         for name in ("adult_male", "adult_female"):
             if name in args.models:
-                base = Model.shipped(name)
-                rows += bench_model(name, base, None, True, args.repeat, 0, tmp)
+                jobs.append((name, Model.shipped(name), None, True, 0))
+        # every pedspine timing first: OpenSim, once loaded and run, slows what runs after it
+        # in the same process (measured here: the cyclist's moment arms 1.4 -> 3.8 ms)
+        timed = [time_model(label, model, phys, args.repeat) for label, model, _, phys, _ in jobs]
+        for (label, model, osim_path, phys, n_os), (job_rows, best) in zip(
+            jobs, timed, strict=True
+        ):
+            compare_with_opensim(label, model, osim_path, phys, n_os, tmp, job_rows, best)
+            rows += job_rows
     args.csv.parent.mkdir(parents=True, exist_ok=True)
     with args.csv.open("w", newline="") as fh:
         fields = sorted({k for r in rows for k in r}, key=lambda k: (k != "model", k))
