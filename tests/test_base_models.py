@@ -146,6 +146,31 @@ def test_leg_segments_and_stature_follow_de_leva(name):
     assert mk["vertex"][1] - mk["c7"][1] == pytest.approx(head, abs=1e-9), name
 
 
+@pytest.mark.parametrize("name", BASE_MODELS)
+def test_pelvis_and_sacrum_centres_of_mass_are_gait2354s(name):
+    """Pelvis and sacrum CoM (URDF inertial origins, placed by Pinocchio) sit at Gait2354's
+    pelvis CoM (read from its .osim), scaled with the trunk for the female."""
+    root = ET.parse(source_model("gait2354_simbody")).getroot()
+    pelvis = next(b for b in root.iter("Body") if b.get("name") == "pelvis")
+    gait_com = np.array([float(v) for v in pelvis.findtext("mass_center").split()])
+    model = Model.shipped(name)
+    links = {
+        link.get("name"): np.array(
+            [float(v) for v in link.find("inertial/origin").get("xyz").split()]
+        )
+        for link in ET.parse(model.urdf_path).getroot().iter("link")
+        if link.find("inertial/origin") is not None
+    }
+    x = model.body_placements(model.pose())
+    factor = 1.0
+    if name == "adult_female":
+        factor = report(name)["female_length_factors"]["trunk_and_thigh"]
+    expected = x["pelvis"][:3, :3] @ (factor * gait_com) + x["pelvis"][:3, 3]
+    for body in ("pelvis", "sacrum"):
+        com = x[body][:3, :3] @ links[body] + x[body][:3, 3]
+        assert np.allclose(com, expected, atol=1e-12), f"{name}: {body} CoM {com} vs {expected}"
+
+
 def test_male_upper_body_is_the_trunk_models():
     """C7 stands as high above the pelvis as in the trunk model: its geometry is kept."""
     base = standing_geometry(Model.shipped("adult_male"))
