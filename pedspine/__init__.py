@@ -2,11 +2,10 @@
 articulated thoracolumbar spine, and the analytics to use them (Pinocchio + ProxQP).
 
 Data flows from ``tables/`` and ``urdf/`` (found through :mod:`pedspine.data`) through the
-OpenSim importer (:mod:`pedspine.osim`), the model (:mod:`pedspine.model`), the muscle
-geometry and capacity (:mod:`pedspine.muscle_geometry`, :mod:`pedspine.muscle_capacity`),
-inverse dynamics and static optimisation (:mod:`pedspine.inverse_dynamics`,
-:mod:`pedspine.static_optimization`) to the spinal loads (:mod:`pedspine.spinal_loads`,
-:mod:`pedspine.disc_mechanics`).
+OpenSim importer (:mod:`pedspine.osim`), the model (:mod:`pedspine.model`), the per-frame state
+(:mod:`pedspine.frame`), the muscles (:mod:`pedspine.muscles`: paths, geometry, capacity) and
+the statics (:mod:`pedspine.statics`: loads, inverse dynamics, static optimisation, spinal
+loads, disc mechanics).
 """
 
 __version__ = "0.1.0"

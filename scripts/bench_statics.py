@@ -43,7 +43,7 @@ TARGET_DA = 0.02
 
 
 def floor_actuators():
-    from pedspine.static_optimization import PointActuator
+    from pedspine.statics.static_optimization import PointActuator
 
     return [
         PointActuator("floor_r", "calcn_r", (0.05, -0.02, 0.0)),
@@ -52,7 +52,7 @@ def floor_actuators():
 
 
 def time_pedspine(model, poses, physiology: bool, backend: str, repeat: int, warm: bool = True):
-    from pedspine.static_optimization import StaticOptimization
+    from pedspine.statics.static_optimization import StaticOptimization
 
     so = StaticOptimization(
         model, point_actuators=floor_actuators(), use_muscle_physiology=physiology, backend=backend

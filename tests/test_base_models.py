@@ -245,8 +245,8 @@ def test_relaxed_standing(name):
     muscle-actuated coordinates stay below 1% of the gravity torques they stand beside
     (coordinates the build report leaves to reserves are exempt), and L3/L4 compression is
     between 0.4 and 1.5 body weights."""
-    from pedspine.spinal_loads import intervertebral_loads
-    from pedspine.static_optimization import (
+    from pedspine.statics.spinal_loads import intervertebral_loads
+    from pedspine.statics.static_optimization import (
         CoordinateReserves,
         PointActuator,
         StaticOptimization,
@@ -313,7 +313,7 @@ def test_muscles_come_from_the_source_the_rules_name(name):
 def test_psoas_fibres_keep_their_length_at_neutral():
     """Rigid tendon: fibre-along-tendon length L - l_ts of each psoas fascicle at the neutral
     pose is the trunk model's (the tendon took up the added path)."""
-    from pedspine.muscle_geometry import MuscleGeometry
+    from pedspine.muscles.geometry import MuscleGeometry
 
     base, trunk = Model.shipped("adult_male"), Model.shipped("cyclistFullBodyMuscle")
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pedspine.inverse_dynamics import inverse_dynamics
-from pedspine.loads import HeldMass, PointForce, PureMoment
 from pedspine.model import Model
+from pedspine.statics.inverse_dynamics import inverse_dynamics
+from pedspine.statics.loads import HeldMass, PointForce, PureMoment
 
 FD_STEP = 1e-6
 TOL = 1e-5  # N·m or N

@@ -7,7 +7,7 @@ import pytest
 from conftest import requires_opensim
 
 from pedspine.model import Model
-from pedspine.muscle_capacity import (
+from pedspine.muscles.capacity import (
     MillardActiveForceLength,
     MuscleCapacity,
     de_groote_active_force_length,

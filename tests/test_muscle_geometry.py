@@ -1,7 +1,7 @@
 """Moment arms r = -dL/dq: finite differences, the skeleton's sparsity, and OpenSim.
 
 Finite differences difference path lengths only (no Jacobians); those lengths are checked at
-every pose against the simple per-muscle implementation of ``pedspine.muscle_paths``.
+every pose against the simple per-muscle implementation of ``pedspine.muscles.paths``.
 """
 
 from __future__ import annotations
@@ -13,8 +13,8 @@ import pytest
 from conftest import requires_opensim
 
 from pedspine.model import Model
-from pedspine.muscle_geometry import MuscleGeometry
-from pedspine.muscle_paths import path_lengths_m
+from pedspine.muscles.geometry import MuscleGeometry
+from pedspine.muscles.paths import path_lengths_m
 
 FD_STEP = 1e-5  # rad or m; central differences
 MOMENT_ARM_TOL_M = 1e-6

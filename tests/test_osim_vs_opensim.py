@@ -24,7 +24,7 @@ from conftest import SOURCE_MODELS, requires_opensim
 
 from pedspine import spatial
 from pedspine.model import Model
-from pedspine.muscle_paths import path_length_m, path_points_in_ground
+from pedspine.muscles.paths import path_length_m, path_points_in_ground
 
 pytestmark = [requires_opensim, pytest.mark.opensim]
 

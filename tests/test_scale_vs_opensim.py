@@ -42,7 +42,7 @@ def scaled_pair(tmp_path_factory):
     from test_osim_vs_opensim import linearise
 
     from pedspine.base_models.build import loaded
-    from pedspine.muscle_geometry import MuscleGeometry
+    from pedspine.muscles.geometry import MuscleGeometry
     from pedspine.opensim_peer import OpenSimPeer, import_opensim
     from pedspine.osim import import_osim, read_osim
     from pedspine.osim.scale import scale_bodies, scale_muscle_lengths
@@ -102,7 +102,7 @@ def test_scaled_body_placements_match_opensim(scaled_pair):
 def test_scaled_muscle_paths_and_lengths_match_opensim(scaled_pair):
     from test_osim_vs_opensim import pose_both, random_poses
 
-    from pedspine.muscle_geometry import MuscleGeometry
+    from pedspine.muscles.geometry import MuscleGeometry
 
     model, peer = scaled_pair
     geometry = MuscleGeometry(model)

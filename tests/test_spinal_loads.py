@@ -10,10 +10,10 @@ import pytest
 from two_vertebrae_osim import COM_M, GRAVITY, MASS_KG, MUSCLE_X_M, two_vertebrae_osim_text
 
 from pedspine import spatial
-from pedspine.loads import HeldMass, PointForce, PureMoment
 from pedspine.model import Model
-from pedspine.muscle_paths import path_points_in_ground
-from pedspine.spinal_loads import intervertebral_joints, intervertebral_loads
+from pedspine.muscles.paths import path_points_in_ground
+from pedspine.statics.loads import HeldMass, PointForce, PureMoment
+from pedspine.statics.spinal_loads import intervertebral_joints, intervertebral_loads
 
 FORCE_TOL_N = 1e-8
 MOMENT_TOL_NM = 1e-8
@@ -166,7 +166,7 @@ def test_relaxed_standing_end_to_end():
     """Static optimisation then spinal loads on the cyclist model standing relaxed: every level
     compressed, L3/L4 between 0.4 and 1.5 body weights (the bar the base-model issue sets), and
     the residual forces are the reserves static optimisation reported."""
-    from pedspine.static_optimization import PointActuator, StaticOptimization
+    from pedspine.statics.static_optimization import PointActuator, StaticOptimization
 
     model = Model.shipped("cyclistFullBodyMuscle")
     floor = [

@@ -10,9 +10,13 @@ import pytest
 from conftest import requires_opensim
 
 from pedspine.exceptions import InvalidValueError, UnknownNameError
-from pedspine.loads import HeldMass, PointForce
 from pedspine.model import Model
-from pedspine.static_optimization import CoordinateReserves, PointActuator, StaticOptimization
+from pedspine.statics.loads import HeldMass, PointForce
+from pedspine.statics.static_optimization import (
+    CoordinateReserves,
+    PointActuator,
+    StaticOptimization,
+)
 
 FLOOR = [
     PointActuator("floor_r", "calcn_r", (0.05, -0.02, 0.0)),
@@ -80,7 +84,7 @@ def test_constraint_matrix_is_assembled_as_its_blocks():
     """The CSC assembled from the parts' arrays equals [R' diag(F) | diag(tau_opt) | points]."""
     import scipy.sparse as sp
 
-    from pedspine.static_optimization.problem import _columns
+    from pedspine.statics.problem import _columns
 
     rng = np.random.default_rng(1)
     arms = sp.random(7, 5, density=0.4, random_state=1, format="csr")
@@ -238,7 +242,7 @@ def test_bad_input_is_rejected_before_solving(gait):
 def test_exact_step_is_the_root_of_the_directional_derivative():
     """exact_step against the function it solves, evaluated directly, on seeded random data
     (boxes with infinite and finite bounds, steps that cross many breakpoints)."""
-    from pedspine.static_optimization.dual_newton import exact_step
+    from pedspine.statics.dual_newton import exact_step
 
     rng = np.random.default_rng(7)
     for trial in range(50):
@@ -258,7 +262,7 @@ def test_exact_step_is_the_root_of_the_directional_derivative():
 def test_dual_warm_start_from_the_active_set():
     """Warm-started from another pose's solution, the dual method reaches the cold-start
     solution in fewer Newton steps."""
-    from pedspine.static_optimization.dual_newton import solve_dual_newton
+    from pedspine.statics.dual_newton import solve_dual_newton
 
     model = Model.shipped("cyclistFullBodyMuscle")
     so = StaticOptimization(model, point_actuators=FLOOR, use_muscle_physiology=False)

@@ -8,13 +8,13 @@ import pytest
 from conftest import REPO
 
 from pedspine import data
-from pedspine.disc_mechanics import (
+from pedspine.exceptions import InvalidValueError, UnknownNameError
+from pedspine.statics.disc_mechanics import (
     ForceDisplacementCurve,
     disc_height_change_m,
     endplate_area_m2,
     intradiscal_pressure_Pa,
 )
-from pedspine.exceptions import InvalidValueError, UnknownNameError
 
 PAPER = REPO.parent / "shared" / "reference" / "000_7345ba304787c34a.txt"
 

@@ -35,7 +35,7 @@ import numpy as np
 from ..anthropometry import REFERENCE_SUBJECT
 from ..exceptions import BuildError
 from ..model import Model
-from ..muscle_geometry import MuscleGeometry
+from ..muscles.geometry import MuscleGeometry
 from ..osim.convert import Conversion, convert, muscle_group
 from ..osim.reader import OsimModel
 from ..osim.scale import scale_bodies, scale_muscle_lengths

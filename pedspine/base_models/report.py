@@ -9,7 +9,7 @@ import numpy as np
 
 from .. import __version__
 from ..model import Model
-from ..muscle_geometry import MuscleGeometry
+from ..muscles.geometry import MuscleGeometry
 from .measure import Standing
 from .subject import LEG_SEGMENTS
 

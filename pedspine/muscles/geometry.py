@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from .model import Model, _import_pinocchio
+from ..model import Model, _import_pinocchio
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .exceptions import InvalidValueError
+from ..exceptions import InvalidValueError
 
 FRAMES = ("ground", "body")
 

@@ -3,8 +3,8 @@
 The reference paper's "inverse dynamics based static optimization with a cost function that
 minimized the sum of squared muscle activation" (Schmid et al. 2020, §2.3), as OpenSim's
 StaticOptimization with ``use_muscle_physiology``: per frame, moment arms and capacities
-(:mod:`pedspine.muscle_geometry`, :mod:`pedspine.muscle_capacity`), inverse dynamics
-(:mod:`pedspine.inverse_dynamics`), then the QP of :mod:`.problem` solved by :mod:`.solver`.
+(:mod:`pedspine.muscles.geometry`, :mod:`pedspine.muscles.capacity`), inverse dynamics
+(:mod:`pedspine.statics.inverse_dynamics`), then the QP of :mod:`.problem` solved by :mod:`.solver`.
 
     so = StaticOptimization(model, point_actuators=[PointActuator("floor", "calcn_r", (0, 0, 0))])
     result = so.solve(model.pose(hip_flexion_r=30), loads=[HeldMass("hand_r", (0, 0, 0), 8.0)])
@@ -18,11 +18,11 @@ from collections.abc import Iterable, Iterator, Sequence
 import numpy as np
 
 from ..exceptions import UnknownNameError
-from ..inverse_dynamics import inverse_dynamics
-from ..loads import Load
 from ..model import Model, _import_pinocchio
-from ..muscle_capacity import MuscleCapacity
-from ..muscle_geometry import MuscleGeometry
+from ..muscles.capacity import MuscleCapacity
+from ..muscles.geometry import MuscleGeometry
+from .inverse_dynamics import inverse_dynamics
+from .loads import Load
 from .problem import StaticOptimizationProblem, build_problem
 from .reserves import CoordinateReserves, PointActuator
 from .result import StaticOptimizationResult

@@ -13,8 +13,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .model import Model, _import_pinocchio
-from .sidecar import MuscleSpec, PathPointSpec
+from ..model import Model, _import_pinocchio
+from ..sidecar import MuscleSpec, PathPointSpec
 
 
 def is_active(point: PathPointSpec, coordinate_values_si: Mapping[str, float]) -> bool:

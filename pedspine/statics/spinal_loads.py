@@ -25,11 +25,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .exceptions import InvalidValueError
+from ..exceptions import InvalidValueError
+from ..model import Model, _import_pinocchio
+from ..muscles.geometry import MuscleGeometry, MuscleGeometryState
 from .inverse_dynamics import _coordinate_array, _to_pin_rates, joint_forces_of_loads
 from .loads import Load
-from .model import Model, _import_pinocchio
-from .muscle_geometry import MuscleGeometry, MuscleGeometryState
 
 SPINAL_SEGMENT = re.compile(r"^(sacrum|lumbar\d+|thoracic\d+|[LTS]\d+)$", re.IGNORECASE)
 COLUMNS = (
@@ -75,7 +75,7 @@ class SpinalLoads:
         for row in self.levels:
             if row.level == name:
                 return row
-        from .exceptions import UnknownNameError
+        from ..exceptions import UnknownNameError
 
         raise UnknownNameError("intervertebral joint", name, [r.level for r in self.levels])
 

@@ -31,7 +31,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .sidecar import MuscleSpec
+from ..sidecar import MuscleSpec
 
 #: Shape factor of Thelen's active force-length Gaussian when a model does not state it
 #: (Thelen 2003, J Biomech Eng 125:70, gamma = 0.45; OpenSim's default).

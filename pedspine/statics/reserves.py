@@ -14,7 +14,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 from ..exceptions import InvalidValueError
-from ..loads import _vector3
+from .loads import _vector3
 
 DEFAULT_OPTIMAL_TORQUE = 1.0  # N·m (rotational) or N (translational)
 PAPER_POINT_ACTUATOR_MAX_FORCE_N = 10_000.0  # Schmid et al. 2020, §2.3.1

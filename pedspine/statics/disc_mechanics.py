@@ -13,8 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .data import constant, load_table
-from .exceptions import InvalidValueError, UnknownNameError
+from ..data import constant, load_table
+from ..exceptions import InvalidValueError, UnknownNameError
 
 CM2_TO_M2 = 1e-4
 SEXES = ("male", "female")

@@ -12,9 +12,9 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from .exceptions import InvalidValueError
+from ..exceptions import InvalidValueError
+from ..model import Model, _import_pinocchio
 from .loads import Load, as_wrenches
-from .model import Model, _import_pinocchio
 
 
 def _coordinate_array(model: Model, what: str, value) -> np.ndarray:
