@@ -37,6 +37,24 @@ class UnsupportedElementError(OsimImportError):
     """The model uses an OpenSim component or function type the importer does not handle."""
 
 
+def plural(noun: str) -> str:
+    """English plural of the last word of a noun ("body" -> "bodies", "muscle" -> "muscles")."""
+    if noun.endswith("y") and noun[-2:-1] not in ("a", "e", "i", "o", "u"):
+        return noun[:-1] + "ies"
+    return noun + ("es" if noun.endswith(("s", "x", "ch", "sh")) else "s")
+
+
+def close_names(name: str, known: list[str], n: int = 3) -> list[str]:
+    """Up to ``n`` known names close to ``name`` (case-insensitive): close matches first, then
+    looser ones when there are none."""
+    lowered = {k.lower(): k for k in known}
+    for cutoff in (0.6, 0.45):
+        found = difflib.get_close_matches(name.lower(), list(lowered), n=n, cutoff=cutoff)
+        if found:
+            return [lowered[f] for f in found]
+    return []
+
+
 class UnknownNameError(PedspineError, KeyError):
     """A name (coordinate, body, muscle, frame) that the model does not have.
 
@@ -50,13 +68,14 @@ class UnknownNameError(PedspineError, KeyError):
         known = list(known)
         self.kind = kind
         self.name = name
-        self.suggestions = difflib.get_close_matches(name, known, n=3, cutoff=0.6)
+        self.suggestions = close_names(str(name), known)
         hint = (
             f"; did you mean {', '.join(repr(s) for s in self.suggestions)}?"
             if self.suggestions
             else ""
         )
-        msg = f"unknown {kind} {name!r}{hint} ({len(known)} {kind}s known)"
+        listing = ", ".join(known[:8]) + (", ..." if len(known) > 8 else "")
+        msg = f"unknown {kind} {name!r}{hint} ({len(known)} {plural(kind)} known: {listing})"
         super().__init__(msg)
 
     def __str__(self) -> str:  # KeyError would otherwise print the repr of the message

@@ -9,33 +9,36 @@ ground frame.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 
 from . import sidecar as sc
 from .exceptions import InvalidValueError, ModelMismatchError, UnknownNameError
 
-
-def _import_pinocchio():
-    try:
-        import pinocchio as pin
-    except ImportError as exc:  # pragma: no cover - pin is a hard dependency
-        raise ImportError("pedspine needs Pinocchio: pip install pin") from exc
-    return pin
+#: Tolerance (rad or m) of the range check of a coordinate value: values this far outside the
+#: range are accepted as on its bound (rounding of degrees <-> radians), farther is an error.
+RANGE_TOLERANCE_SI = 1e-9
 
 
 @dataclass
 class Model:
     """Pinocchio model + sidecar of one musculoskeletal model.
 
+    Coordinates are addressed by name. Values are SI inside (rad, m); :meth:`pose` takes the
+    sidecar's user units (degrees for rotations, m for translations), :meth:`configuration` SI.
+    The ground frame is OpenSim's: Y up, X anterior, Z to the right.
+
     Attributes:
         pin_model: the Pinocchio model (mimic joints on, gravity from the sidecar).
         sidecar: the typed sidecar records.
         urdf_path, sidecar_path: the files it was loaded from.
+        coordinates: every coordinate's record by name (independent, coupled and locked).
     """
 
     pin_model: object
@@ -43,14 +46,11 @@ class Model:
     urdf_path: Path
     sidecar_path: Path
     coordinates: dict[str, sc.CoordinateSpec] = field(init=False)
-    _q_index: dict[str, int] = field(init=False, repr=False)
-    _body_frame: dict[str, int] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        pin = _import_pinocchio()
         m = self.pin_model
         self.coordinates = {c.name: c for c in self.sidecar.coordinates}
-        self._q_index = {}
+        q_index = {}
         for c in self.sidecar.coordinates:
             if c.pinocchio is None:
                 continue
@@ -66,16 +66,28 @@ class Model:
                     f"one-dof joint in Pinocchio (nq={joint.nq}); was the URDF loaded with "
                     "mimic=True and in Pinocchio's parse order?"
                 )
-            self._q_index[c.name] = joint.idx_q
-        if len(set(self._q_index.values())) != len(self._q_index) or len(self._q_index) != m.nq:
+            q_index[c.name] = joint.idx_q
+        if len(set(q_index.values())) != len(q_index) or len(q_index) != m.nq:
             raise ModelMismatchError(
-                f"the sidecar's {len(self._q_index)} independent coordinates do not match "
+                f"the sidecar's {len(q_index)} independent coordinates do not match "
                 f"Pinocchio's nq={m.nq}"
             )
-        names = [c.name for c in self.sidecar.coordinates]
-        ind = [i for i, c in enumerate(self.sidecar.coordinates) if c.name in self._q_index]
-        dep = [i for i, c in enumerate(self.sidecar.coordinates) if c.coupling is not None]
+        self._q_index = q_index
+        self._independent = tuple(sorted(q_index, key=q_index.__getitem__))
+        self._set_vector_maps()
+        self._body_frame = {}
+        for b in (self.sidecar.ground_link, *self.sidecar.bodies):
+            if not m.existFrame(b, pin.FrameType.BODY):
+                raise ModelMismatchError(f"body {b!r} of the sidecar is not a link of the URDF")
+            self._body_frame[b] = m.getFrameId(b, pin.FrameType.BODY)
+
+    def _set_vector_maps(self) -> None:
+        """Index arrays of :meth:`coordinate_vector` (couplings name independent coordinates:
+        the sidecar loader refuses chains)."""
         specs = self.sidecar.coordinates
+        names = [c.name for c in specs]
+        ind = [i for i, c in enumerate(specs) if c.name in self._q_index]
+        dep = [i for i, c in enumerate(specs) if c.coupling is not None]
         self._vec_default = np.array([c.default_si for c in specs])
         self._vec_ind = np.array(ind, dtype=int)
         self._vec_q = np.array([self._q_index[specs[i].name] for i in ind], dtype=int)
@@ -85,17 +97,16 @@ class Model:
         self._vec_dep_ind = np.array([names.index(specs[i].coupling[0]) for i in dep], dtype=int)
         self._vec_dep_a = np.array([specs[i].coupling[1] for i in dep])
         self._vec_dep_b = np.array([specs[i].coupling[2] for i in dep])
-        self._body_frame = {}
-        for b in (self.sidecar.ground_link, *self.sidecar.bodies):
-            if not m.existFrame(b, pin.FrameType.BODY):
-                raise ModelMismatchError(f"body {b!r} of the sidecar is not a link of the URDF")
-            self._body_frame[b] = m.getFrameId(b, pin.FrameType.BODY)
+        # Pinocchio's q/v entry and dq_pin/dq of each independent coordinate, in q order
+        self._ind_q = np.array([self._q_index[n] for n in self._independent], dtype=int)
+        self._ind_mult = np.array(
+            [self.coordinates[n].pinocchio.multiplier for n in self._independent]
+        )
 
     # -- loading ----------------------------------------------------------------------------
     @classmethod
     def load(cls, sidecar_path: str | Path, urdf_path: str | Path | None = None) -> Model:
         """Load a model from its sidecar (the URDF named in it is read from beside it)."""
-        pin = _import_pinocchio()
         sidecar_path = Path(sidecar_path)
         side = sc.load(sidecar_path)
         urdf_path = Path(urdf_path) if urdf_path is not None else sidecar_path.with_name(side.urdf)
@@ -113,11 +124,29 @@ class Model:
         urdf, side = model_files(name)
         return cls.load(side, urdf)
 
+    @functools.cached_property
+    def kinematic_layout(self):
+        """Per-model constants of :class:`pedspine.frame.Frame` (computed on first use)."""
+        from .frame import kinematic_layout
+
+        return kinematic_layout(self)
+
+    @property
+    def name(self) -> str:
+        """The model's name (its sidecar file's stem)."""
+        return self.sidecar_path.name.removesuffix(".sidecar.json")
+
     # -- names ------------------------------------------------------------------------------
     @property
-    def independent_coordinates(self) -> list[str]:
-        """Coordinates that Pinocchio's q holds, in q order."""
-        return sorted(self._q_index, key=self._q_index.__getitem__)
+    def independent_coordinates(self) -> tuple[str, ...]:
+        """Coordinates that Pinocchio's q holds, in q order: the order of every per-coordinate
+        array pedspine returns (generalised forces, moment-arm columns, reserves)."""
+        return self._independent
+
+    @property
+    def n_coordinates(self) -> int:
+        """Number of independent coordinates (= Pinocchio's nq = nv)."""
+        return len(self._independent)
 
     @property
     def bodies(self) -> tuple[str, ...]:
@@ -129,90 +158,145 @@ class Model:
         except KeyError:
             raise UnknownNameError("coordinate", name, self.coordinates) from None
 
+    def q_index(self, coordinate: str) -> int:
+        """Index in Pinocchio's q (and v) of an independent coordinate."""
+        try:
+            return self._q_index[coordinate]
+        except KeyError:
+            raise UnknownNameError(
+                "independent coordinate", coordinate, self._independent
+            ) from None
+
     def body_frame_id(self, body: str) -> int:
+        """Pinocchio frame id of a body (the ground link included)."""
         try:
             return self._body_frame[body]
         except KeyError:
             raise UnknownNameError("body", body, self._body_frame) from None
 
     # -- configurations ---------------------------------------------------------------------
-    def configuration(
-        self, values_si: Mapping[str, float] | None = None, *, clamp: bool = False
-    ) -> np.ndarray:
-        """Pinocchio q from coordinate values in SI (rad, m); others take their defaults.
+    def _value_si(self, name: str, value: object, to_si: float | None, clamp: bool) -> float:
+        """One coordinate value checked (number, finite, settable, in range) and returned in SI.
 
-        Raises:
-            UnknownNameError: a name that is not a coordinate.
-            InvalidValueError: a value that is not finite, set on a locked or dependent
-                coordinate, or outside the coordinate's range (unless ``clamp``).
+        ``to_si`` is the factor from the user's unit (None: the coordinate's own unit, as
+        :meth:`pose`; 1.0: SI, as :meth:`configuration`); errors quote the user's unit.
         """
-        values_si = dict(values_si or {})
+        c = self.coordinate(name)
+        factor, unit = (c.to_si, c.unit) if to_si is None else (1.0, "SI (rad or m)")
+        try:
+            v = float(value)  # type: ignore[arg-type]
+        except (TypeError, ValueError):
+            raise InvalidValueError(f"coordinate {name!r}", value, f"a number in {unit}") from None
+        if not math.isfinite(v):
+            raise InvalidValueError(f"coordinate {name!r}", value, f"a finite number in {unit}")
+        if c.pinocchio is None:
+            why = "locked" if c.locked else f"coupled to {c.coupling[0]!r}"  # type: ignore
+            raise InvalidValueError(
+                f"coordinate {name!r}", value, f"no value: it is {why}; set its independent one"
+            )
+        v_si = v * factor
+        lo, hi = c.range_si
+        if lo - RANGE_TOLERANCE_SI <= v_si <= hi + RANGE_TOLERANCE_SI or clamp:
+            return min(max(v_si, lo), hi)
+        raise InvalidValueError(
+            f"coordinate {name!r}",
+            value,
+            f"a value within [{lo / factor:g}, {hi / factor:g}] {unit}",
+        )
+
+    def _q_of(self, values_si: Mapping[str, float]) -> np.ndarray:
         q = np.zeros(self.pin_model.nq)
-        for name, value in values_si.items():
-            c = self.coordinate(name)
-            if not math.isfinite(value):
-                raise InvalidValueError(f"coordinate {name!r}", value, "a finite number (SI)")
-            if c.pinocchio is None:
-                why = (
-                    "locked"
-                    if c.locked
-                    else "coupled to " + repr(c.coupling[0] if c.coupling else "?")
-                )
-                raise InvalidValueError(
-                    f"coordinate {name!r}",
-                    value,
-                    f"no value: it is {why}; set its independent coordinate",
-                )
-            lo, hi = c.range_si
-            if not lo - 1e-12 <= value <= hi + 1e-12:
-                if not clamp:
-                    raise InvalidValueError(
-                        f"coordinate {name!r}", value, f"a value within its range [{lo}, {hi}] (SI)"
-                    )
-                values_si[name] = min(max(value, lo), hi)
         for name, i in self._q_index.items():
             c = self.coordinates[name]
             v = values_si.get(name, c.default_si)
             q[i] = c.pinocchio.multiplier * v + c.pinocchio.offset  # type: ignore[union-attr]
         return q
 
-    def pose(
-        self, values: Mapping[str, float] | None = None, /, *, clamp: bool = False, **by_name: float
+    def configuration(
+        self, values_rad_or_m: Mapping[str, float] | None = None, *, clamp: bool = False
     ) -> np.ndarray:
-        """Pinocchio q from coordinate values in the sidecar's units (deg for rotations, m for
-        translations), e.g. ``model.pose(pelvis_tilt=-30, hip_flexion_r=30)``.
+        """Pinocchio q from coordinate values in SI (**radians**, m); others take their
+        defaults. For degrees use :meth:`pose`.
+
+        Raises:
+            UnknownNameError: a name that is not a coordinate.
+            InvalidValueError: a value that is not finite, set on a locked or dependent
+                coordinate, or outside the coordinate's range (unless ``clamp``).
+        """
+        values = dict(values_rad_or_m or {})
+        return self._q_of({n: self._value_si(n, v, 1.0, clamp) for n, v in values.items()})
+
+    def pose(
+        self,
+        values_deg_or_m: Mapping[str, float] | None = None,
+        /,
+        *,
+        clamp: bool = False,
+        **by_name_deg_or_m: float,
+    ) -> np.ndarray:
+        """Pinocchio q from coordinate values in the user's units: **degrees** for rotations,
+        m for translations, e.g. ``model.pose(pelvis_tilt=-30, hip_flexion_r=30)``; for radians
+        use :meth:`configuration`.
 
         Unspecified coordinates take their defaults. Raises like :meth:`configuration`;
         ``clamp=True`` clamps values outside a coordinate's range instead of raising.
         """
-        merged = {**(values or {}), **by_name}
-        si = {}
-        for name, value in merged.items():
-            c = self.coordinate(name)
-            try:
-                v = float(value)
-            except (TypeError, ValueError):
-                raise InvalidValueError(
-                    f"coordinate {name!r}", value, f"a number in {c.unit}"
-                ) from None
-            if not math.isfinite(v):
-                raise InvalidValueError(
-                    f"coordinate {name!r}", value, f"a finite number in {c.unit}"
-                )
-            if c.pinocchio is None:
-                why = "locked" if c.locked else f"coupled to {c.coupling[0]!r}"  # type: ignore
-                raise InvalidValueError(
-                    f"coordinate {name!r}",
-                    value,
-                    f"no value: it is {why}; set its independent coordinate",
-                )
-            lo, hi = (b / c.to_si for b in c.range_si)
-            if not clamp and not lo - 1e-9 <= v <= hi + 1e-9:
-                raise InvalidValueError(
-                    f"coordinate {name!r}", value, f"a value within [{lo:g}, {hi:g}] {c.unit}"
-                )
-            si[name] = v * c.to_si
-        return self.configuration(si, clamp=clamp)
+        merged = {**(values_deg_or_m or {}), **by_name_deg_or_m}
+        return self._q_of({n: self._value_si(n, v, None, clamp) for n, v in merged.items()})
+
+    def check_configuration(self, q: object) -> np.ndarray:
+        """q as a float array, checked: shape ``(nq,)`` and finite.
+
+        Raises:
+            InvalidValueError: naming the expected size (``model.pose()`` makes a q).
+        """
+        nq = self.pin_model.nq
+        try:
+            arr = np.asarray(q, dtype=float)
+        except (TypeError, ValueError):
+            raise InvalidValueError("configuration q", q, f"{nq} numbers") from None
+        if arr.shape != (nq,):
+            raise InvalidValueError(
+                "configuration q",
+                f"an array of shape {arr.shape}",
+                f"shape ({nq},) for {self.name!r}, one value per independent coordinate "
+                "(model.pose(...) or model.configuration(...) make one)",
+            )
+        if not np.all(np.isfinite(arr)):
+            raise InvalidValueError("configuration q", "non-finite entries", "finite numbers")
+        return arr
+
+    def coordinate_array(self, what: str, values: object) -> np.ndarray:
+        """Per-coordinate values (e.g. speeds rad/s, accelerations rad/s^2), checked: shape
+        ``(n_coordinates,)`` in :attr:`independent_coordinates` order, finite; None is zeros."""
+        n = self.n_coordinates
+        if values is None:
+            return np.zeros(n)
+        arr = np.asarray(values, dtype=float)
+        if arr.shape != (n,):
+            raise InvalidValueError(
+                what, f"shape {arr.shape}", f"shape ({n},), one per independent coordinate"
+            )
+        if not np.all(np.isfinite(arr)):
+            raise InvalidValueError(what, "non-finite entries", "finite numbers")
+        return arr
+
+    def rates_to_pin(self, rates: np.ndarray) -> np.ndarray:
+        """Coordinate rates (coordinate order) -> Pinocchio's velocity vector
+        (``q_pin = multiplier * q + offset``, so ``v_pin = multiplier * rate``)."""
+        out = np.zeros(self.pin_model.nv)
+        out[self._ind_q] = self._ind_mult * np.asarray(rates, dtype=float)
+        return out
+
+    def forces_from_pin(self, tau_pin: np.ndarray) -> np.ndarray:
+        """Pinocchio's tau -> generalised forces (N·m or N) per independent coordinate, in
+        :attr:`independent_coordinates` order (the force conjugate to q is multiplier * tau_pin)."""
+        return self._ind_mult * np.asarray(tau_pin, dtype=float)[self._ind_q]
+
+    def columns_from_pin(self, jacobian_pin: np.ndarray) -> np.ndarray:
+        """Columns of a Jacobian w.r.t. Pinocchio's v (last axis), reordered and scaled to the
+        coordinates (:attr:`independent_coordinates` order)."""
+        return jacobian_pin[..., self._ind_q] * self._ind_mult
 
     def coordinate_vector(self, q: np.ndarray) -> np.ndarray:
         """Every coordinate's value (SI) at q, in sidecar order (the array form of
@@ -225,40 +309,18 @@ class Model:
 
     def coordinate_values(self, q: np.ndarray) -> dict[str, float]:
         """Every coordinate's value (SI) at configuration q: independent, coupled and locked."""
-        q = np.asarray(q, dtype=float)
-        if q.shape != (self.pin_model.nq,):
-            raise InvalidValueError("q", q.shape, f"shape ({self.pin_model.nq},)")
-        out: dict[str, float] = {}
-        for name, i in self._q_index.items():
-            p = self.coordinates[name].pinocchio
-            out[name] = (q[i] - p.offset) / p.multiplier  # type: ignore[union-attr]
-        for c in self.sidecar.coordinates:
-            if c.name in out:
-                continue
-            if c.coupling is not None:
-                ind, a, b = c.coupling
-                base = out.get(ind, self.coordinates[ind].default_si)
-                out[c.name] = a * base + b
-            else:
-                out[c.name] = c.default_si
-        return out
+        vector = self.coordinate_vector(self.check_configuration(q))
+        return dict(zip(self.coordinates, vector.tolist(), strict=True))
 
     def coordinate_forces(self, tau_pin: np.ndarray) -> dict[str, float]:
-        """Generalised forces per independent coordinate (N·m or N) from Pinocchio's tau.
-
-        With q_pin = multiplier * q, the force conjugate to q is multiplier * tau_pin.
-        """
-        return {
-            n: float(self.coordinates[n].pinocchio.multiplier * tau_pin[i])  # type: ignore
-            for n, i in self._q_index.items()
-        }
+        """Generalised forces per independent coordinate (N·m or N) from Pinocchio's tau."""
+        return dict(zip(self._independent, self.forces_from_pin(tau_pin).tolist(), strict=True))
 
     # -- kinematics -------------------------------------------------------------------------
     def body_placements(self, q: np.ndarray, data=None) -> dict[str, np.ndarray]:
         """4x4 placement of every body frame in the ground frame (transform ground <- body)."""
-        pin = _import_pinocchio()
         data = data if data is not None else self.pin_model.createData()
-        pin.framesForwardKinematics(self.pin_model, data, np.asarray(q, dtype=float))
+        pin.framesForwardKinematics(self.pin_model, data, self.check_configuration(q))
         return {b: data.oMf[f].homogeneous.copy() for b, f in self._body_frame.items()}
 
     def marker_positions(self, q: np.ndarray, data=None) -> dict[str, np.ndarray]:

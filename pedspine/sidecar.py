@@ -219,6 +219,16 @@ def from_dict(doc: dict[str, Any], path: str = "") -> Sidecar:
                 path=path,
                 location=f"coordinates/{i}/coupling",
             )
+    coupled = {c.name: c.coupling[0] for c in coords if c.coupling is not None}
+    for i, c in enumerate(coords):
+        if c.coupling is not None and c.coupling[0] in coupled:
+            raise SidecarError(
+                f"coordinate {c.name!r} is coupled to {c.coupling[0]!r}, which is itself coupled "
+                f"to {coupled[c.coupling[0]]!r}: a coupling must name an independent coordinate "
+                "(re-import the .osim: the importer resolves such chains)",
+                path=path,
+                location=f"coordinates/{i}/coupling",
+            )
     muscles = []
     for m in doc["muscles"]:
         muscles.append(

@@ -1,22 +1,22 @@
-"""Batched muscle geometry: path lengths and moment arms of every muscle at a pose.
+"""Batched muscle geometry: path lengths and moment arms of every muscle at a frame.
 
 Moment arms are geometric, ``r = -dL/dq`` (m for rotational, dimensionless for translational
-coordinates), for every muscle and independent coordinate. They come from Pinocchio frame
-Jacobians of the bodies the paths attach to: a path point k on body b moves with
-``J_k = Jv_b - [r_k]x Jw_b`` (``r_k`` from the body origin to the point, world axes), and
-``dL/dq = sum_k c_k . J_k`` with ``c_k = u_in - u_out`` the unit vectors of the segments that end
-and start at k. Grouping the points of a muscle by body gives one spatial force per
-(muscle, body) pair, ``w = [sum c_k; sum r_k x c_k]``, and ``dL/dq = sum_b w_b . J_b``,
+coordinates), for every muscle and independent coordinate, read from the frame's spatial
+Jacobian (:class:`pedspine.frame.Frame`). A path point k at ground position ``p_k`` moves with
+``J_k = Jv - [p_k]x Jw`` on the joint columns that move its body (``Jv``, ``Jw``: linear and
+angular parts of Pinocchio's world-frame joint Jacobian), and ``dL/dq = sum_k c_k . J_k`` with
+``c_k = u_in - u_out`` the unit vectors of the segments that end and start at k. Grouping the
+points of a muscle by body gives one spatial force per (muscle, body) pair about the ground
+origin, ``w = [sum c_k; sum p_k x c_k]``, and ``dL/dq = sum_b w_b . J[:, columns moving b]``,
 evaluated only on the pattern's entries (each a short sum over the muscle's pairs whose body
-the coordinate moves, precomputed as flat index arrays).
-Moving points add ``c_k . R_b dloc/dq`` on their own coordinate; mimic joints are folded into
-their independent coordinate by Pinocchio, and Pinocchio's q is mapped to the coordinates
-(``q_pin = multiplier * q + offset``).
+the coordinate moves, precomputed as flat index arrays). Moving points add
+``c_k . R_b dloc/dq`` on their own coordinate; mimic columns fold into their coordinate.
 
 The matrix is returned as ``scipy.sparse.csr_matrix`` (muscles x coordinates) whose pattern
 follows the skeleton: a muscle has entries only on the coordinates between the bodies it
 attaches to (those that move some but not all of its points), plus the coordinates that drive
-its moving points.
+its moving points. The same pass gives the force each path point receives per newton of its
+muscle's tension (``-c_k``), which the spinal loads read.
 """
 
 from __future__ import annotations
@@ -26,112 +26,124 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from ..model import Model, _import_pinocchio
+from ..frame import Frame
+from ..model import Model
 
 
 @dataclass(frozen=True)
 class MuscleGeometryState:
-    """Muscle geometry at one pose.
+    """Muscle geometry at one frame.
 
     Attributes:
         lengths_m: (n_muscles,) path lengths.
         moment_arms: sparse (n_muscles, n_coordinates) ``-dL/dq``, columns in
-            ``model.independent_coordinates`` order (m or m/m).
-        points_in_ground_m: (n_points,) x 3 all path points (inactive ones included).
+            ``model.independent_coordinates`` order (m or m/m); empty when not asked for.
+        points_in_ground_m: (n_points, 3) all path points (inactive ones included).
         active: (n_points,) which points are part of the paths at this pose.
+        point_force_per_tension: (n_points, 3) force (N, ground axes) each path point receives
+            per newton of its muscle's tension (zero for inactive points).
     """
 
     lengths_m: np.ndarray
     moment_arms: sp.csr_matrix
     points_in_ground_m: np.ndarray
     active: np.ndarray
+    point_force_per_tension: np.ndarray
+
+
+@dataclass(frozen=True)
+class _PathLayout:
+    """Flat arrays of every path point (muscles in sidecar order, points in path order)."""
+
+    muscle_of: np.ndarray
+    body_of: np.ndarray  # index into the frame's body arrays (Model.kinematic_layout)
+    location_m: np.ndarray  # in the body frame (moving points: filled per frame)
+    conditional: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]  # point, coord, lo, hi
+    moving: tuple[tuple[int, object], ...]
+
+
+def _path_layout(model: Model) -> _PathLayout:
+    body_index = model.kinematic_layout.body_index
+    names = [c.name for c in model.sidecar.coordinates]
+    muscle_of, body_of, loc = [], [], []
+    cond: list[tuple[int, int, float, float]] = []
+    moving: list[tuple[int, object]] = []
+    for mi, m in enumerate(model.sidecar.muscles):
+        for p in m.path:
+            k = len(muscle_of)
+            muscle_of.append(mi)
+            body_of.append(body_index[p.link])
+            loc.append(p.location_m if p.location_m is not None else np.zeros(3))
+            if p.kind == "conditional":
+                lo, hi = p.active_range_si
+                cond.append((k, names.index(p.coordinate), lo, hi))
+            elif p.kind == "moving":
+                moving.append((k, p))
+    cond_arrays = tuple(np.array([c[i] for c in cond], dtype=float) for i in range(4))
+    return _PathLayout(
+        np.array(muscle_of, dtype=int),
+        np.array(body_of, dtype=int),
+        np.array(loc, dtype=float).reshape(-1, 3),
+        (cond_arrays[0].astype(int), cond_arrays[1].astype(int), cond_arrays[2], cond_arrays[3]),
+        tuple(moving),
+    )
 
 
 class MuscleGeometry:
-    """Precomputed path-point layout of a model; :meth:`at` evaluates a pose."""
+    """Precomputed path-point layout and moment-arm pattern of a model; :meth:`at` evaluates
+    a frame."""
 
     def __init__(self, model: Model):
-        pin = _import_pinocchio()
         self.model = model
-        pm = model.pin_model
-        muscles = model.sidecar.muscles
-        self.n_muscles = len(muscles)
+        layout = model.kinematic_layout
+        self.n_muscles = len(model.sidecar.muscles)
         self.coordinates = model.independent_coordinates
-        col = {c: i for i, c in enumerate(self.coordinates)}
         self.n_coordinates = len(self.coordinates)
-        # Pinocchio velocity index -> coordinate column and the q_pin multiplier
-        self._v_to_col = np.empty(pm.nv, dtype=int)
-        self._col_to_v = np.empty(pm.nv, dtype=int)
-        self._col_scale = np.empty(pm.nv)  # dq_pin / dq of each coordinate column
-        for c in self.coordinates:
-            spec = model.coordinates[c]
-            v = pm.joints[pm.getJointId(spec.pinocchio.name)].idx_v
-            self._v_to_col[v] = col[c]
-            self._col_to_v[col[c]] = v
-            self._col_scale[col[c]] = spec.pinocchio.multiplier
-        self._col = col
+        self._col = {c: i for i, c in enumerate(self.coordinates)}
+        self._paths = _path_layout(model)
+        # the coordinate column each extended Jacobian column drives
+        fold = layout.column_to_coordinate
+        self._ext_col = np.argmax(fold != 0, axis=1)
+        self._ext_scale = fold[np.arange(fold.shape[0]), self._ext_col]
+        self._set_pairs()
+        self._set_pattern()
+        self._set_sums()
 
-        bodies = sorted({p.link for m in muscles for p in m.path})
-        self.bodies = bodies
-        self._frame_ids = [model.body_frame_id(b) for b in bodies]
-        body_index = {b: i for i, b in enumerate(bodies)}
-
-        muscle_of, body_of, loc, kinds = [], [], [], []
-        conditional: list[tuple[int, str, float, float]] = []
-        self._moving: list[tuple[int, object]] = []
-        for mi, m in enumerate(muscles):
-            for p in m.path:
-                k = len(muscle_of)
-                muscle_of.append(mi)
-                body_of.append(body_index[p.link])
-                loc.append(p.location_m if p.location_m is not None else np.zeros(3))
-                kinds.append(p.kind)
-                if p.kind == "conditional":
-                    lo, hi = p.active_range_si
-                    conditional.append((k, p.coordinate, lo, hi))
-                elif p.kind == "moving":
-                    self._moving.append((k, p))
-        names = [c.name for c in model.sidecar.coordinates]
-        self._cond_point = np.array([k for k, *_ in conditional], dtype=int)
-        self._cond_coord = np.array([names.index(c) for _, c, _, _ in conditional], dtype=int)
-        self._cond_lo = np.array([lo for *_, lo, _ in conditional])
-        self._cond_hi = np.array([hi for *_, hi in conditional])
-        self._muscle_of = np.array(muscle_of, dtype=int)
-        self._body_of = np.array(body_of, dtype=int)
-        self._loc = np.array(loc, dtype=float).reshape(-1, 3)
-        # (muscle, body) pairs: one spatial force each
-        pairs = sorted(set(zip(self._muscle_of.tolist(), self._body_of.tolist(), strict=True)))
-        pair_index = {p: i for i, p in enumerate(pairs)}
-        pair_of_point = [pair_index[(m, b)] for m, b in zip(muscle_of, body_of, strict=True)]
-        n_points, n_pairs = len(muscle_of), len(pairs)
+    # -- layout (once per model) ------------------------------------------------------------
+    def _set_pairs(self) -> None:
+        """(muscle, body) pairs: one spatial force each."""
+        paths = self._paths
+        keys = list(zip(paths.muscle_of.tolist(), paths.body_of.tolist(), strict=True))
+        self._pairs = sorted(set(keys))
+        index = {p: i for i, p in enumerate(self._pairs)}
+        n_points = len(keys)
         self._point_to_pair = sp.csr_matrix(
-            (np.ones(n_points), (pair_of_point, np.arange(n_points))), shape=(n_pairs, n_points)
+            (np.ones(n_points), ([index[k] for k in keys], np.arange(n_points))),
+            shape=(len(self._pairs), n_points),
         )
-        # the skeleton's pattern: coordinates that move some but not all of a muscle's bodies
-        dofs_of_body = []
-        for f in self._frame_ids:
-            joint = pm.frames[f].parentJoint
-            support = [j for j in pm.supports[joint] if j > 0]
-            dofs_of_body.append(
-                {
-                    int(self._v_to_col[pm.joints[j].idx_v])
-                    for j in support
-                    if pm.joints[j].idx_v >= 0
-                }
-            )
+
+    def _columns_moving(self, body: int) -> np.ndarray:
+        """Extended Jacobian columns that move a body."""
+        return np.flatnonzero(self.model.kinematic_layout.moves_body[body])
+
+    def _set_pattern(self) -> None:
+        """The skeleton's pattern: coordinates that move some but not all of a muscle's bodies,
+        plus the independent coordinates of its moving points."""
+        paths = self._paths
         rows, cols = [], []
-        for mi, m in enumerate(muscles):
-            sets = [dofs_of_body[body_index[b]] for b in {p.link for p in m.path}]
+        for mi, m in enumerate(self.model.sidecar.muscles):
+            bodies = set(paths.body_of[paths.muscle_of == mi].tolist())
+            sets = [set(self._ext_col[self._columns_moving(b)].tolist()) for b in bodies]
             crossed = set.union(*sets) - set.intersection(*sets)
             for p in m.path:
                 if p.kind == "moving":
                     for c in p.coordinates:
-                        crossed |= {col[x] for x in self._independent_of(c) if x in col}
+                        ind = self._independent_of(c)
+                        crossed |= {self._col[ind]} if ind in self._col else set()
             for c in sorted(crossed):
                 rows.append(mi)
                 cols.append(c)
         self._pattern_rows = np.array(rows, dtype=int)
-        self._pattern_cols = np.array(cols, dtype=int)
         pattern = sp.csr_matrix(
             (np.arange(len(rows), dtype=float), (rows, cols)),
             shape=(self.n_muscles, self.n_coordinates),
@@ -140,141 +152,124 @@ class MuscleGeometry:
         self._csr_indices = pattern.indices
         self._csr_order = pattern.data.astype(int)  # position in (rows, cols) of each entry
         self._pattern_entry = {(r, c): e for e, (r, c) in enumerate(zip(rows, cols, strict=True))}
-        # each pattern entry (muscle, coordinate) sums w_pair . J_body[:, coordinate] over the
-        # muscle's (muscle, body) pairs whose body the coordinate moves: flattened here
-        entry, pair_ix, body_ix, coord_ix = [], [], [], []
-        for pi, (mi, bi) in enumerate(pairs):
-            for c in dofs_of_body[bi]:
-                e = self._pattern_entry.get((mi, c))
-                if e is not None:
-                    entry.append(e)
+
+    def _set_sums(self) -> None:
+        """Each pattern entry (muscle, coordinate) sums ``w_pair . J[:, e]`` over the muscle's
+        pairs and the extended columns e of that coordinate that move the pair's body."""
+        entry, pair_ix, ext_ix = [], [], []
+        for pi, (mi, bi) in enumerate(self._pairs):
+            for e in self._columns_moving(bi):
+                k = self._pattern_entry.get((mi, int(self._ext_col[e])))
+                if k is not None:
+                    entry.append(k)
                     pair_ix.append(pi)
-                    body_ix.append(bi)
-                    coord_ix.append(c)
+                    ext_ix.append(e)
         self._sum_entry = np.array(entry, dtype=int)
         self._sum_pair = np.array(pair_ix, dtype=int)
-        # flat index into the (bodies, 6, nv) Jacobian stack of each term's 6 components, and
-        # the coordinate's dq_pin/dq
-        v_of = self._col_to_v[np.array(coord_ix, dtype=int)]
-        self._sum_flat = (np.array(body_ix, dtype=int)[:, None] * 6 + np.arange(6)) * pm.nv + v_of[
-            :, None
-        ]
-        self._sum_scale = self._col_scale[np.array(coord_ix, dtype=int)]
-        self._data = pm.createData()
-        self._pin = pin
+        self._sum_ext = np.array(ext_ix, dtype=int)
+        self._sum_scale = self._ext_scale[self._sum_ext]
 
-    @property
-    def point_muscle_index(self) -> np.ndarray:
-        """(n_points,) index of the muscle each path point belongs to (points in path order)."""
-        return self._muscle_of
-
-    @property
-    def point_body_index(self) -> np.ndarray:
-        """(n_points,) index into ``bodies`` of the body each path point is fixed to."""
-        return self._body_of
-
-    @property
-    def body_frame_ids(self) -> list[int]:
-        """Pinocchio frame ids of ``bodies``."""
-        return self._frame_ids
-
-    def to_coordinate_columns(self, jac_pin: np.ndarray) -> np.ndarray:
-        """Columns of a Jacobian w.r.t. Pinocchio's v, reordered and scaled to the
-        coordinates (``model.independent_coordinates`` order)."""
-        return jac_pin[..., self._col_to_v] * self._col_scale
-
-    def _independent_of(self, coordinate: str) -> list[str]:
+    def _independent_of(self, coordinate: str) -> str | None:
         c = self.model.coordinates[coordinate]
         if c.coupling is not None:
-            return [c.coupling[0]]
-        return [] if c.locked else [coordinate]
+            return c.coupling[0]
+        return None if c.locked else coordinate
 
-    def _moving_derivative(self, coordinate: str, values: dict[str, float]) -> tuple[str, float]:
+    def _moving_derivative(self, coordinate: str) -> tuple[str, float]:
         """(independent coordinate, d coordinate / d independent) of a moving point's input."""
         c = self.model.coordinates[coordinate]
         if c.coupling is not None:
             return c.coupling[0], c.coupling[1]
         return coordinate, 1.0
 
-    def at(self, q: np.ndarray, *, with_moment_arms: bool = True) -> MuscleGeometryState:
-        """Lengths (and moment arms) at Pinocchio configuration q."""
-        pin = self._pin
-        pm, data = self.model.pin_model, self._data
-        q = np.asarray(q, dtype=float)
-        vector = self.model.coordinate_vector(q)
-        values = None  # the dict form, only where moving points need it
-        if with_moment_arms:
-            pin.computeJointJacobians(pm, data, q)
-        else:
-            pin.forwardKinematics(pm, data, q)
-        rot = np.empty((len(self._frame_ids), 3, 3))
-        org = np.empty((len(self._frame_ids), 3))
-        jac = np.empty((len(self._frame_ids), 6, pm.nv)) if with_moment_arms else None
-        lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        for i, f in enumerate(self._frame_ids):
-            placement = pin.updateFramePlacement(pm, data, f)
-            rot[i] = placement.rotation
-            org[i] = placement.translation
-            if with_moment_arms:
-                jac[i] = pin.getFrameJacobian(pm, data, f, lwa)
+    # -- public layout ----------------------------------------------------------------------
+    @property
+    def point_muscle_index(self) -> np.ndarray:
+        """(n_points,) index of the muscle each path point belongs to (points in path order)."""
+        return self._paths.muscle_of
 
-        loc = self._loc.copy()
-        dloc: dict[int, list[tuple[str, np.ndarray]]] = {}
-        if self._moving:
-            values = dict(zip(self.model.coordinates, vector.tolist(), strict=True))
-        for k, p in self._moving:
-            loc_k, derivs = _moving_location(p, values)
-            loc[k] = loc_k
-            dloc[k] = derivs
-        b = self._body_of
-        r = np.einsum("kij,kj->ki", rot[b], loc)  # body origin -> point, world axes
-        points = r + org[b]
-        active = np.ones(len(points), dtype=bool)
-        cv = vector[self._cond_coord]
-        active[self._cond_point] = (self._cond_lo <= cv) & (cv <= self._cond_hi)
+    @property
+    def point_body_index(self) -> np.ndarray:
+        """(n_points,) index of the body each path point is fixed to, in the frame's body
+        arrays (``model.kinematic_layout.body_index``)."""
+        return self._paths.body_of
 
+    # -- one frame --------------------------------------------------------------------------
+    def at(self, frame: Frame | np.ndarray, *, with_moment_arms: bool = True):
+        """Lengths, point forces per tension (and moment arms) at a frame, or at a
+        configuration q (a new :class:`~pedspine.frame.Frame` of it)."""
+        if not isinstance(frame, Frame):
+            frame = Frame(self.model, frame)
+        if frame.model is not self.model:
+            from ..exceptions import ModelMismatchError
+
+            raise ModelMismatchError("the frame is of another model than this muscle geometry")
+        paths = self._paths
+        loc, dloc = self._locations(frame.coordinate_values_si)
+        b = paths.body_of
+        points = frame.points_in_ground(b, loc)
+        active = self._active(frame.coordinate_values_si, len(points))
         idx = np.flatnonzero(active)
-        same = self._muscle_of[idx[1:]] == self._muscle_of[idx[:-1]]
+        same = paths.muscle_of[idx[1:]] == paths.muscle_of[idx[:-1]]
         start, end = idx[:-1][same], idx[1:][same]
         d = points[end] - points[start]
         seg_len = np.linalg.norm(d, axis=1)
-        lengths = np.bincount(self._muscle_of[start], weights=seg_len, minlength=self.n_muscles)
-        if not with_moment_arms:
-            empty = sp.csr_matrix((self.n_muscles, self.n_coordinates))
-            return MuscleGeometryState(lengths, empty, points, active)
-
+        lengths = np.bincount(paths.muscle_of[start], weights=seg_len, minlength=self.n_muscles)
         u = d / seg_len[:, None]
         n = len(points)
         c = np.stack(
             [np.bincount(end, u[:, j], n) - np.bincount(start, u[:, j], n) for j in range(3)],
             axis=1,
         )
-        w = self._point_to_pair @ np.hstack([c, np.cross(r, c)])  # (pairs, 6)
-        # dL/dq entries: w_pair . J_body[:, v] per term, scaled from Pinocchio's q to the
-        # coordinates, summed into the pattern's entries
+        if with_moment_arms:
+            arms = self._moment_arms(frame, points, c, active, dloc)
+        else:
+            arms = sp.csr_matrix((self.n_muscles, self.n_coordinates))
+        return MuscleGeometryState(lengths, arms, points, active, -c)
+
+    def _locations(self, values: np.ndarray):
+        """Point locations in their body frames (moving points evaluated) and the moving
+        points' derivatives."""
+        loc = self._paths.location_m
+        dloc: dict[int, list[tuple[str, np.ndarray]]] = {}
+        if self._paths.moving:
+            loc = loc.copy()
+            by_name = dict(zip(self.model.coordinates, values.tolist(), strict=True))
+            for k, p in self._paths.moving:
+                loc[k], dloc[k] = _moving_location(p, by_name)
+        return loc, dloc
+
+    def _active(self, values: np.ndarray, n_points: int) -> np.ndarray:
+        point, coord, lo, hi = self._paths.conditional
+        active = np.ones(n_points, dtype=bool)
+        cv = values[coord]
+        active[point] = (lo <= cv) & (cv <= hi)
+        return active
+
+    def _moment_arms(self, frame: Frame, points, c, active, dloc) -> sp.csr_matrix:
+        # spatial force of each (muscle, body) pair about the ground origin
+        w = self._point_to_pair @ np.hstack([c, np.cross(points, c)])
         terms = np.einsum(
-            "ij,ij->i",
+            "ij,ji->i",
             np.take(w, self._sum_pair, axis=0),
-            np.take(jac.ravel(), self._sum_flat),
+            np.take(frame.jacobian_extended, self._sum_ext, axis=1),
         )
         terms *= self._sum_scale
         dl = np.bincount(self._sum_entry, weights=terms, minlength=len(self._pattern_rows))
-        col = self._col
+        rot = frame.body_rotations
         for k, derivs in dloc.items():
             if not active[k]:
                 continue
-            m = self._muscle_of[k]
+            m = int(self._paths.muscle_of[k])
             for coordinate, dloc_dc in derivs:
-                ind, scale = self._moving_derivative(coordinate, values)
-                if ind in col:
-                    e = self._pattern_entry[(int(m), col[ind])]
-                    dl[e] += scale * float(c[k] @ (rot[b[k]] @ dloc_dc))
-        values_sparse = -dl[self._csr_order]
-        arms = sp.csr_matrix(
-            (values_sparse, self._csr_indices, self._csr_indptr),
+                ind, scale = self._moving_derivative(coordinate)
+                if ind in self._col:
+                    e = self._pattern_entry[(m, self._col[ind])]
+                    dl[e] += scale * float(c[k] @ (rot[self._paths.body_of[k]] @ dloc_dc))
+        return sp.csr_matrix(
+            (-dl[self._csr_order], self._csr_indices, self._csr_indptr),
             shape=(self.n_muscles, self.n_coordinates),
         )
-        return MuscleGeometryState(lengths, arms, points, active)
 
 
 def _moving_location(p, values: dict[str, float]):

@@ -12,8 +12,9 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 import numpy as np
+import pinocchio as pin
 
-from ..model import Model, _import_pinocchio
+from ..model import Model
 from ..sidecar import MuscleSpec, PathPointSpec
 
 
@@ -62,9 +63,8 @@ def path_length_m(points_in_ground: np.ndarray) -> float:
 
 def path_lengths_m(model: Model, q: np.ndarray) -> dict[str, float]:
     """Every muscle's path length (m) at Pinocchio configuration q."""
-    pin = _import_pinocchio()
     data = model.pin_model.createData()
-    pin.framesForwardKinematics(model.pin_model, data, np.asarray(q, dtype=float))
+    pin.framesForwardKinematics(model.pin_model, data, model.check_configuration(q))
     values = model.coordinate_values(q)
     return {
         m.name: path_length_m(path_points_in_ground(model, data, m, values))

@@ -12,7 +12,14 @@ import numpy as np
 
 from .. import __version__, spatial
 from ..sidecar import FORMAT_NAME, FORMAT_VERSION
-from .joint_chains import Approximation, Step, joint_steps, measure_joint_error, step_transform
+from .joint_chains import (
+    Approximation,
+    Step,
+    independent_of,
+    joint_steps,
+    measure_joint_error,
+    step_transform,
+)
 from .reader import GROUND, Muscle, OsimModel, PathPoint
 from .urdf_writer import UrdfJoint, UrdfLink, parse_order, urdf_text
 
@@ -184,8 +191,10 @@ def convert(model: OsimModel, urdf_name: str, approximation: str = "least_square
         unit, scale = _unit(c.motion)
         coupling = None
         if c.name in couplers:
-            a, b = couplers[c.name].function.linear_coefficients()  # type: ignore[misc]
-            coupling = {"independent": couplers[c.name].independent, "multiplier": a, "offset": b}
+            # a chain (the independent coordinate is itself coupled) is stored resolved to the
+            # coordinate at its end, so that every coupling names an independent coordinate
+            ind, a, b = independent_of(c.name, couplers)
+            coupling = {"independent": ind, "multiplier": a, "offset": b}
         joints_of = [
             {
                 "name": s.name,

@@ -1,65 +1,90 @@
 """Inverse dynamics with Pinocchio's RNEA: generalised forces per coordinate.
 
 ``tau = M(q) qdd + C(q, qd) - g(q) - sum_k J_k^T f_k`` for the external loads ``f_k``: the
-forces (N·m or N) the coordinates' actuators must supply. Static tasks have zero speed and
-acceleration (the default); speeds and accelerations of motion frames are accepted as
-coordinate rates (rad/s, m/s; rad/s^2, m/s^2) in ``model.independent_coordinates`` order.
+forces (N·m or N) the coordinates' actuators must supply, in ``model.independent_coordinates``
+order. Static frames have zero speed and acceleration (the default); a frame's speeds and
+accelerations are coordinate rates (rad/s, m/s; rad/s^2, m/s^2).
+
+The same RNEA pass leaves the wrench each joint transmits (``Data.f``: the spatial force the
+parent side applies to everything beyond the joint, gravity, inertia and the loads included),
+which :func:`joint_wrenches_in_ground` reads for the spinal loads.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 
-from ..exceptions import InvalidValueError
-from ..model import Model, _import_pinocchio
+from ..frame import Frame
+from ..model import Model
 from .loads import Load, as_wrenches
 
 
-def _coordinate_array(model: Model, what: str, value) -> np.ndarray:
-    n = len(model.independent_coordinates)
-    if value is None:
-        return np.zeros(n)
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != (n,):
-        raise InvalidValueError(what, arr.shape, f"shape ({n},), one per independent coordinate")
-    if not np.all(np.isfinite(arr)):
-        raise InvalidValueError(what, "non-finite entries", "finite numbers")
-    return arr
+@dataclass(frozen=True)
+class InverseDynamics:
+    """Generalised forces of one frame, and the wrenches some joints transmit.
 
-
-def _to_pin_rates(model: Model, rates: np.ndarray) -> np.ndarray:
-    """Coordinate rates -> Pinocchio velocity vector (q_pin = multiplier * q + offset)."""
-    out = np.zeros(model.pin_model.nv)
-    for k, name in enumerate(model.independent_coordinates):
-        out[model._q_index[name]] = model.coordinates[name].pinocchio.multiplier * rates[k]
-    return out
-
-
-def joint_forces_of_loads(model: Model, data, loads: Iterable[Load]):
-    """External loads as Pinocchio ``fext``: one spatial force per joint, in its local frame.
-
-    ``data`` must hold the joint placements of the current configuration (``oMi``).
+    Attributes:
+        forces: (n_coordinates,) generalised forces (N·m or N).
+        joint_wrenches: (len(joints), 6) ``[force_N, moment_Nm]`` each listed joint transmits,
+            ground axes, moment about the ground origin.
     """
-    pin = _import_pinocchio()
+
+    forces: np.ndarray
+    joint_wrenches: np.ndarray
+
+
+def joint_forces_of_loads(frame: Frame, loads: Iterable[Load]) -> list:
+    """External loads as Pinocchio ``fext``: one spatial force per joint, in its local frame."""
+    model = frame.model
     pm = model.pin_model
+    layout = frame.layout
     fext = [pin.Force.Zero() for _ in range(pm.njoints)]
-    for body, point, force, moment, frame in as_wrenches(loads, pm.gravity.linear):
-        fid = model.body_frame_id(body)
-        f = pm.frames[fid]
-        joint = f.parentJoint
-        r_world_joint = data.oMi[joint].rotation
-        to_joint = f.placement.rotation if frame == "body" else r_world_joint.T
-        linear = np.zeros(3)
-        angular = np.zeros(3)
+    for body, point, force, moment, in_body in as_wrenches(loads, pm.gravity.linear):
+        b = layout.index(body, model)
+        joint = int(layout.body_joint[b])
+        joint_to_ground = frame.joint_placements[joint]
+        body_to_joint = layout.transform_body_to_joint[b]
+        to_joint = body_to_joint[:3, :3] if in_body == "body" else joint_to_ground[:3, :3].T
+        linear, angular = np.zeros(3), np.zeros(3)
         if force is not None:
             linear = to_joint @ force
-            angular = np.cross(f.placement.act(point), linear)
+            point_in_joint = body_to_joint[:3, :3] @ point + body_to_joint[:3, 3]
+            angular = np.cross(point_in_joint, linear)
         if moment is not None:
             angular = angular + to_joint @ moment
         fext[joint] = fext[joint] + pin.Force(linear, angular)
     return fext
+
+
+def joint_wrenches_in_ground(frame: Frame, joints: Sequence[int]) -> np.ndarray:
+    """(len(joints), 6) wrenches ``Data.f`` of the last RNEA pass on the frame's data, turned
+    from the joints' local frames to ground axes about the ground origin."""
+    out = np.empty((len(joints), 6))
+    for k, j in enumerate(joints):
+        f = frame.data.f[j]
+        t = frame.joint_placements[j]
+        force = t[:3, :3] @ f.linear
+        out[k, :3] = force
+        out[k, 3:] = t[:3, :3] @ f.angular + np.cross(t[:3, 3], force)
+    return out
+
+
+def generalized_forces(
+    frame: Frame, loads: Iterable[Load] = (), *, wrench_joints: Sequence[int] = ()
+) -> InverseDynamics:
+    """RNEA at a frame with external loads (gravity is the model's own)."""
+    model = frame.model
+    fext = joint_forces_of_loads(frame, loads)
+    v = model.rates_to_pin(frame.velocity)
+    a = model.rates_to_pin(frame.acceleration)
+    tau_pin = pin.rnea(model.pin_model, frame.data, frame.q, v, a, fext)
+    return InverseDynamics(
+        model.forces_from_pin(tau_pin), joint_wrenches_in_ground(frame, wrench_joints)
+    )
 
 
 def inverse_dynamics(
@@ -69,34 +94,12 @@ def inverse_dynamics(
     *,
     velocity=None,
     acceleration=None,
-    data=None,
 ) -> np.ndarray:
     """Generalised forces (N·m or N) per independent coordinate, in
     ``model.independent_coordinates`` order, that hold the pose against gravity and the loads
-    (and produce the given coordinate speeds and accelerations)."""
-    pin = _import_pinocchio()
-    pm = model.pin_model
-    q = np.asarray(q, dtype=float)
-    if q.shape != (pm.nq,) or not np.all(np.isfinite(q)):
-        raise InvalidValueError(
-            "q",
-            q.shape if q.shape != (pm.nq,) else "non-finite",
-            f"a finite configuration of shape ({pm.nq},)",
-        )
-    v = _to_pin_rates(model, _coordinate_array(model, "velocity", velocity))
-    a = _to_pin_rates(model, _coordinate_array(model, "acceleration", acceleration))
-    data = data if data is not None else pm.createData()
-    pin.forwardKinematics(pm, data, q)
-    fext = joint_forces_of_loads(model, data, list(loads))
-    tau_pin = pin.rnea(pm, data, q, v, a, fext)
-    return pin_to_coordinate_forces(model, tau_pin)
+    (and produce the given coordinate speeds and accelerations).
 
-
-def pin_to_coordinate_forces(model: Model, tau_pin: np.ndarray) -> np.ndarray:
-    """Pinocchio's tau -> generalised forces per independent coordinate (array form)."""
-    return np.array(
-        [
-            model.coordinates[n].pinocchio.multiplier * tau_pin[model._q_index[n]]
-            for n in model.independent_coordinates
-        ]
-    )
+    A convenience over :func:`generalized_forces` on a new :class:`~pedspine.frame.Frame`.
+    """
+    frame = Frame(model, q, velocity=velocity, acceleration=acceleration)
+    return generalized_forces(frame, loads).forces

@@ -18,7 +18,8 @@ from ..exceptions import InvalidValueError
 FRAMES = ("ground", "body")
 
 
-def _vector3(what: str, value: Sequence[float]) -> tuple[float, float, float]:
+def vector3(what: str, value: Sequence[float]) -> tuple[float, float, float]:
+    """Three finite numbers, or InvalidValueError naming ``what``."""
     try:
         v = tuple(float(x) for x in value)
     except TypeError:
@@ -53,9 +54,9 @@ class PointForce:
 
     def __post_init__(self) -> None:
         object.__setattr__(
-            self, "point_m", _vector3(f"point of force on {self.body!r}", self.point_m)
+            self, "point_m", vector3(f"point of force on {self.body!r}", self.point_m)
         )
-        object.__setattr__(self, "force_N", _vector3(f"force on {self.body!r}", self.force_N))
+        object.__setattr__(self, "force_N", vector3(f"force on {self.body!r}", self.force_N))
         _frame(f"force on {self.body!r}", self.frame)
 
 
@@ -68,7 +69,7 @@ class PureMoment:
     frame: str = "ground"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "moment_Nm", _vector3(f"moment on {self.body!r}", self.moment_Nm))
+        object.__setattr__(self, "moment_Nm", vector3(f"moment on {self.body!r}", self.moment_Nm))
         _frame(f"moment on {self.body!r}", self.frame)
 
 
@@ -82,7 +83,7 @@ class HeldMass:
 
     def __post_init__(self) -> None:
         object.__setattr__(
-            self, "point_m", _vector3(f"point of mass on {self.body!r}", self.point_m)
+            self, "point_m", vector3(f"point of mass on {self.body!r}", self.point_m)
         )
         if not (math.isfinite(self.mass_kg) and self.mass_kg >= 0):
             raise InvalidValueError(
@@ -91,6 +92,17 @@ class HeldMass:
 
 
 Load = PointForce | PureMoment | HeldMass
+
+
+def check_loads(model, loads: Iterable[Load]) -> tuple[Load, ...]:
+    """The loads as a tuple, each a load type on a body of ``model`` (errors name the load and
+    suggest close body names), checked before any work is done."""
+    out = tuple(loads)
+    for load in out:
+        if not isinstance(load, PointForce | PureMoment | HeldMass):
+            raise InvalidValueError("load", load, "a PointForce, PureMoment or HeldMass")
+        model.body_frame_id(load.body)
+    return out
 
 
 def as_wrenches(loads: Iterable[Load], gravity_m_per_s2: np.ndarray):

@@ -14,7 +14,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 from ..exceptions import InvalidValueError
-from .loads import _vector3
+from .loads import vector3
 
 DEFAULT_OPTIMAL_TORQUE = 1.0  # N·m (rotational) or N (translational)
 PAPER_POINT_ACTUATOR_MAX_FORCE_N = 10_000.0  # Schmid et al. 2020, §2.3.1
@@ -56,7 +56,7 @@ class PointActuator:
 
     def __post_init__(self) -> None:
         object.__setattr__(
-            self, "point_m", _vector3(f"point of actuator {self.name!r}", self.point_m)
+            self, "point_m", vector3(f"point of actuator {self.name!r}", self.point_m)
         )
         if not (math.isfinite(self.max_force_N) and self.max_force_N > 0):
             raise InvalidValueError(

@@ -1,4 +1,5 @@
-"""The result of one static-optimisation frame; it can check itself."""
+"""The result of one static-optimisation frame: it carries its context (pose, loads, supports,
+spinal loads) and can check itself."""
 
 from __future__ import annotations
 
@@ -6,10 +7,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .loads import Load
+from .reserves import PointActuator
+from .spinal_loads import SpinalLoads
+
 #: Default tolerance of :meth:`StaticOptimizationResult.check` on the equilibrium residual
 #: (N·m or N) and on the bounds.
 RESIDUAL_TOL = 1e-6
 BOUND_TOL = 1e-7
+#: A reserve may carry at most this share of its coordinate's required generalised force (or,
+#: on the joint to ground, of the body weight) before :meth:`StaticOptimizationResult.check`
+#: flags it.
+RESERVE_SHARE_MAX = 0.05
+#: Reserves on muscle-actuated coordinates below this (N·m or N) are never flagged: the default
+#: reserve's optimal torque, one unit of which costs as much as one fully active muscle.
+RESERVE_NEGLIGIBLE = 1.0
 
 
 @dataclass(frozen=True)
@@ -28,7 +40,16 @@ class StaticOptimizationResult:
         cost: sum a^2 + sum (tau_r / tau_opt)^2 + sum (f / f_max)^2.
         residual_norm: ||muscles + reserves + point actuators - tau_required|| (N·m or N).
         iterations, solve_time_s, backend: solver figures.
-        q: the Pinocchio configuration solved.
+        q: the Pinocchio configuration solved; ``velocity``, ``acceleration`` its coordinate
+            rates (zeros for a static frame).
+        loads: the external loads applied; ``point_actuators`` the supports.
+        muscle_actuated: (n_coordinates,) whether some muscle has a moment arm about the
+            coordinate at this pose.
+        ground_coordinates: coordinates of the joint(s) to ground (the floating base), which
+            supports, not reserves, should hold.
+        spinal_loads: loads on every intervertebral joint from this result's muscle forces,
+            loads and supports (empty for a model without a spine).
+        model_name: the model solved; ``body_weight_N`` its weight under its gravity.
     """
 
     muscle_names: tuple[str, ...]
@@ -47,13 +68,28 @@ class StaticOptimizationResult:
     solve_time_s: float
     backend: str
     q: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    loads: tuple[Load, ...]
+    point_actuators: tuple[PointActuator, ...]
+    muscle_actuated: np.ndarray
+    ground_coordinates: tuple[str, ...]
+    spinal_loads: SpinalLoads
+    model_name: str
+    body_weight_N: float
 
     @property
     def solved(self) -> bool:
         return self.status == "solved"
 
-    def check(self, residual_tol: float = RESIDUAL_TOL, bound_tol: float = BOUND_TOL) -> list[str]:
-        """Problems with this result (empty when it solved, balances and keeps a in [0, 1])."""
+    def check(
+        self,
+        residual_tol: float = RESIDUAL_TOL,
+        bound_tol: float = BOUND_TOL,
+        reserve_share: float | None = RESERVE_SHARE_MAX,
+    ) -> list[str]:
+        """Problems with this result: empty when it solved, balances, keeps a in bounds and no
+        reserve does the work (see :meth:`reserve_limits`; ``reserve_share=None`` skips it)."""
         problems = []
         if not self.solved:
             problems.append(f"status {self.status}")
@@ -62,7 +98,41 @@ class StaticOptimizationResult:
         a = self.activations
         if np.any(a < -bound_tol) or np.any(a > 1 + bound_tol):
             problems.append(f"activations outside [0, 1]: min {a.min():.3g}, max {a.max():.3g}")
+        if reserve_share is not None:
+            problems += self.reserve_warnings(reserve_share)
         return problems
+
+    def reserve_limits(self, max_share: float = RESERVE_SHARE_MAX) -> np.ndarray:
+        """(n_coordinates,) the reserve each coordinate may carry before it is flagged:
+        ``max_share`` of the body weight (N, or N·m per m) on the joint to ground, which
+        supports should hold; ``max(max_share * |required|, RESERVE_NEGLIGIBLE)`` on
+        muscle-actuated coordinates; ``inf`` on coordinates no muscle crosses (reserve-driven
+        by design)."""
+        limits = np.where(
+            self.muscle_actuated,
+            np.maximum(max_share * np.abs(self.tau_required), RESERVE_NEGLIGIBLE),
+            np.inf,
+        )
+        ground = np.isin(self.coordinate_names, self.ground_coordinates)
+        return np.where(ground, max_share * self.body_weight_N, limits)
+
+    def reserve_warnings(self, max_share: float = RESERVE_SHARE_MAX) -> list[str]:
+        """Coordinates whose reserve carries more than :meth:`reserve_limits` allows."""
+        limits = self.reserve_limits(max_share)
+        out = []
+        for k in np.flatnonzero(np.abs(self.reserve_torques) > limits):
+            name = self.coordinate_names[k]
+            if name in self.ground_coordinates:
+                why = (
+                    f"more than {max_share:.0%} of the body weight: add supports (point actuators)"
+                )
+            else:
+                why = f"more than {max_share:.0%} of it: the muscles do not hold this coordinate"
+            out.append(
+                f"reserve on {name!r} carries {self.reserve_torques[k]:.4g} (N·m or N) of the "
+                f"required {self.tau_required[k]:.4g}, {why}"
+            )
+        return out
 
     def reserve(self, coordinate: str) -> float:
         return float(self.reserve_torques[self.coordinate_names.index(coordinate)])
@@ -111,5 +181,6 @@ class StaticOptimizationResult:
             residual_norm=self.residual_norm,
             iterations=self.iterations,
             solve_time_s=self.solve_time_s,
+            model=self.model_name,
         )
         return df

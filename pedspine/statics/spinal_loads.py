@@ -1,55 +1,73 @@
 """Loads on every intervertebral joint: compression, shears and moments.
 
-Each muscle's tension acts along its path segments on the bodies the path points are fixed to
-(a point k pulls with ``T (u_out - u_in)``); with the external loads and gravity, one RNEA pass
-(zero speed and acceleration unless given) yields Pinocchio's joint wrenches ``data.f``: the
-wrench the parent side applies to everything above a joint. For each intervertebral joint it is
-reported in the joint frame fixed in the inferior vertebra (the OpenSim joint's parent frame,
-the disc frame; OpenSim axes: x anterior, y superior, z to the right), about the joint centre:
+The wrench a joint transmits is what its superior side needs from the inferior side: gravity,
+inertia and external loads of everything above it (one RNEA pass, :mod:`.inverse_dynamics`),
+less the forces applied to that part from outside it by muscles (a path point k of a muscle with
+tension T receives ``T (u_out - u_in)``) and supports (point actuators). Muscles entirely above
+or below a joint add nothing (their point forces cancel); those that cross it do. Reserves are
+torques inside the chain and change no transmitted wrench.
+
+Each level is reported in the joint frame fixed in the inferior vertebra (the OpenSim joint's
+parent frame, the disc frame; OpenSim axes: x anterior, y superior, z to the right), about the
+joint centre. Sign conventions:
 
 * ``compression_N`` = f_y, positive when the inferior vertebra pushes the superior one up
   (compressive); ``shear_ap_N`` = f_x (anterior positive); ``shear_ml_N`` = f_z (right positive);
 * ``moment_x_Nm`` (lateral bending axis), ``moment_y_Nm`` (axial rotation), ``moment_z_Nm``
-  (flexion-extension axis): moments the inferior side applies to the superior one.
+  (flexion-extension axis): moments the inferior side applies to the superior one (right-hand
+  rule about the disc frame's axes).
 
 An intervertebral joint is an OpenSim joint whose parent and child bodies are both spinal
 segments (``sacrum``, ``lumbarN``, ``thoracicN``, or ``L``/``T``/``S`` + number) and whose
-chain has moving URDF joints.
+chain has moving URDF joints. Its ``label`` is "superior/inferior" vertebra ("L3/L4"); its
+``endplate`` is the endplate area the reference paper converts its compression to intradiscal
+pressure with (§2.3.3, ``tables/idp_levels.csv``: L3/L4 -> L4; T6/T7, T7/T8 -> T7-T8;
+T9/T10, T10/T11 -> T10-T11; empty elsewhere).
 """
 
 from __future__ import annotations
 
 import re
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
-from ..exceptions import InvalidValueError
-from ..model import Model, _import_pinocchio
+from ..data import load_table
+from ..exceptions import InvalidValueError, UnknownNameError
+from ..frame import Frame
+from ..model import Model
 from ..muscles.geometry import MuscleGeometry, MuscleGeometryState
-from .inverse_dynamics import _coordinate_array, _to_pin_rates, joint_forces_of_loads
+from .inverse_dynamics import generalized_forces
 from .loads import Load
 
 SPINAL_SEGMENT = re.compile(r"^(sacrum|lumbar\d+|thoracic\d+|[LTS]\d+)$", re.IGNORECASE)
-COLUMNS = (
-    "level",
-    "inferior",
-    "superior",
-    "compression_N",
-    "shear_ap_N",
-    "shear_ml_N",
-    "moment_x_Nm",
-    "moment_y_Nm",
-    "moment_z_Nm",
-)
+_VERTEBRA = re.compile(r"^(?:(sacrum)|lumbar(\d+)|thoracic(\d+)|([LTS])(\d+))$", re.IGNORECASE)
+
+
+def vertebra_label(body: str) -> str:
+    """Short vertebra name of a spinal body: ``lumbar4`` -> ``L4``, ``sacrum`` -> ``S1``."""
+    m = _VERTEBRA.match(body)
+    if m is None:
+        return body
+    if m.group(1):
+        return "S1"
+    if m.group(2):
+        return f"L{m.group(2)}"
+    if m.group(3):
+        return f"T{m.group(3)}"
+    return f"{m.group(4).upper()}{m.group(5)}"
 
 
 @dataclass(frozen=True)
 class IntervertebralLoad:
-    level: str  # the OpenSim joint name
-    inferior: str
+    """Loads on one intervertebral joint (disc frame of the inferior vertebra, see module)."""
+
+    level: str  # the OpenSim joint name, e.g. "L3_L4_IVDjnt"
+    label: str  # "L3/L4": superior/inferior vertebra
+    inferior: str  # body names
     superior: str
+    endplate: str  # endplate area used for pressure ("L4"), "" where the paper gives none
     compression_N: float
     shear_ap_N: float
     shear_ml_N: float
@@ -58,25 +76,28 @@ class IntervertebralLoad:
     moment_z_Nm: float
 
 
+COLUMNS = tuple(f.name for f in fields(IntervertebralLoad))
+
+
 @dataclass(frozen=True)
 class SpinalLoads:
     """Loads on every intervertebral joint, inferior to superior order of the model.
 
     Attributes:
         levels: one row per joint.
-        residual_forces: (n_coordinates,) generalised forces still needed after muscles and
-            loads (the reserves, when the muscle forces come from static optimisation).
+        residual_forces: (n_coordinates,) generalised forces still needed after muscles,
+            supports and loads (the reserves, when the muscle forces come from static
+            optimisation).
     """
 
     levels: tuple[IntervertebralLoad, ...]
     residual_forces: np.ndarray
 
     def level(self, name: str) -> IntervertebralLoad:
+        """One level by joint name ("L3_L4_IVDjnt") or label ("L3/L4")."""
         for row in self.levels:
-            if row.level == name:
+            if name in (row.level, row.label):
                 return row
-        from ..exceptions import UnknownNameError
-
         raise UnknownNameError("intervertebral joint", name, [r.level for r in self.levels])
 
     def to_dataframe(self):
@@ -97,21 +118,75 @@ def intervertebral_joints(model: Model):
     ]
 
 
-def muscle_point_forces(
-    geometry: MuscleGeometry, state: MuscleGeometryState, muscle_forces_N: np.ndarray
-) -> np.ndarray:
-    """(n_points, 3) force each path point receives from its muscle's tension (ground axes)."""
-    idx = np.flatnonzero(state.active)
-    mus = geometry.point_muscle_index
-    same = mus[idx[1:]] == mus[idx[:-1]]
-    start, end = idx[:-1][same], idx[1:][same]
-    d = state.points_in_ground_m[end] - state.points_in_ground_m[start]
-    u = d / np.linalg.norm(d, axis=1)[:, None]
-    tension = muscle_forces_N[mus[start]][:, None] * u
-    out = np.zeros_like(state.points_in_ground_m)
-    np.add.at(out, start, tension)  # the segment pulls its start towards its end
-    np.add.at(out, end, -tension)
-    return out
+def idp_endplates() -> dict[str, str]:
+    """Level label -> endplate area name (``tables/idp_levels.csv``, reference paper §2.3.3)."""
+    return {str(r["level"]): str(r["endplate"]) for r in load_table("idp_levels")}
+
+
+class SpinalColumn:
+    """The intervertebral joints of a model and the constants their loads need (once per
+    model and muscle geometry); :meth:`loads` evaluates a frame."""
+
+    def __init__(self, model: Model, geometry: MuscleGeometry):
+        pm = model.pin_model
+        layout = model.kinematic_layout
+        self.model = model
+        self.joints = intervertebral_joints(model)
+        endplates = idp_endplates()
+        self._rows = []
+        for j in self.joints:
+            label = f"{vertebra_label(j.child)}/{vertebra_label(j.parent)}"
+            self._rows.append((j.name, label, j.parent, j.child, endplates.get(label, "")))
+        first = [pm.getJointId(j.urdf_joints[0]) for j in self.joints]
+        #: Pinocchio id of each level's last URDF joint: its RNEA wrench is the level's
+        self.wrench_joints = tuple(pm.getJointId(j.urdf_joints[-1]) for j in self.joints)
+        self._disc_parent = np.array([pm.parents[f] for f in first], dtype=int)
+        self._disc_offset = np.array([pm.jointPlacements[f].homogeneous for f in first]).reshape(
+            -1, 4, 4
+        )
+        # above[l, b]: body b is carried by level l (in the subtree of its last joint)
+        above = np.zeros((len(self.joints), len(layout.body_index)))
+        for i, last in enumerate(self.wrench_joints):
+            for b, joint in enumerate(layout.body_joint):
+                above[i, b] = last in pm.supports[int(joint)]
+        self._above_body = above
+        self._above_point = above[:, geometry.point_body_index]
+        self._point_muscle = geometry.point_muscle_index
+
+    def loads(
+        self,
+        frame: Frame,
+        joint_wrenches: np.ndarray,
+        state: MuscleGeometryState,
+        muscle_forces_N: np.ndarray,
+        supports: tuple[np.ndarray, np.ndarray, np.ndarray] | None,
+        residual_forces: np.ndarray,
+    ) -> SpinalLoads:
+        """The levels' loads at a frame.
+
+        Args:
+            joint_wrenches: (n_levels, 6) RNEA wrenches of :attr:`wrench_joints` (gravity,
+                inertia, external loads), ground axes about the ground origin.
+            state: the frame's muscle geometry; ``muscle_forces_N`` the tensions.
+            supports: (body indices, points in ground (k, 3), forces (k, 3)) of the supports'
+                forces on the model, or None.
+        """
+        tension = np.asarray(muscle_forces_N, dtype=float)[self._point_muscle]
+        force = state.point_force_per_tension * tension[:, None]
+        applied = self._above_point @ np.hstack([force, np.cross(state.points_in_ground_m, force)])
+        if supports is not None and len(supports[0]):
+            bodies, points, f = supports
+            applied += self._above_body[:, bodies] @ np.hstack([f, np.cross(points, f)])
+        wrench = joint_wrenches - applied
+        disc = frame.joint_placements[self._disc_parent] @ self._disc_offset
+        rot, origin = disc[:, :3, :3], disc[:, :3, 3]
+        f_disc = np.einsum("lji,lj->li", rot, wrench[:, :3])
+        m_disc = np.einsum("lji,lj->li", rot, wrench[:, 3:] - np.cross(origin, wrench[:, :3]))
+        levels = tuple(
+            IntervertebralLoad(*row, f[1], f[0], f[2], m[0], m[1], m[2])
+            for row, f, m in zip(self._rows, f_disc.tolist(), m_disc.tolist(), strict=True)
+        )
+        return SpinalLoads(levels, np.asarray(residual_forces, dtype=float))
 
 
 def intervertebral_loads(
@@ -124,57 +199,24 @@ def intervertebral_loads(
     velocity=None,
     acceleration=None,
 ) -> SpinalLoads:
-    """Loads on every intervertebral joint at configuration q.
+    """Loads on every intervertebral joint at configuration q, for muscle tensions of your own.
+
+    After static optimisation use ``result.spinal_loads`` instead: it has the result's pose,
+    loads and supports.
 
     Args:
-        muscle_forces_N: (n_muscles,) tensions, e.g. ``result.muscle_forces_N`` of static
-            optimisation; None for no muscle force.
-        loads: external loads; gravity is the model's.
+        muscle_forces_N: (n_muscles,) tensions; None for no muscle force.
+        loads: external loads (supports included, as point forces); gravity is the model's.
+        geometry: the model's :class:`MuscleGeometry`, to reuse across calls.
     """
-    pin = _import_pinocchio()
-    pm = model.pin_model
-    q = np.asarray(q, dtype=float)
     geometry = geometry or MuscleGeometry(model)
     n_m = geometry.n_muscles
     forces = np.zeros(n_m) if muscle_forces_N is None else np.asarray(muscle_forces_N, float)
     if forces.shape != (n_m,) or not np.all(np.isfinite(forces)):
         raise InvalidValueError("muscle_forces_N", forces.shape, f"{n_m} finite tensions (N)")
-    data = pm.createData()
-    pin.forwardKinematics(pm, data, q)
-    fext = joint_forces_of_loads(model, data, list(loads))
-    if n_m:
-        state = geometry.at(q, with_moment_arms=False)
-        point_forces = muscle_point_forces(geometry, state, forces)
-        frames = geometry.body_frame_ids
-        for k in np.flatnonzero(np.any(point_forces != 0.0, axis=1)):
-            joint = pm.frames[frames[geometry.point_body_index[k]]].parentJoint
-            placement = data.oMi[joint]
-            f_local = placement.rotation.T @ point_forces[k]
-            p_local = placement.actInv(state.points_in_ground_m[k])
-            fext[joint] = fext[joint] + pin.Force(f_local, np.cross(p_local, f_local))
-    v = _to_pin_rates(model, _coordinate_array(model, "velocity", velocity))
-    a = _to_pin_rates(model, _coordinate_array(model, "acceleration", acceleration))
-    tau = pin.rnea(pm, data, q, v, a, fext)
-    rows = []
-    for j in intervertebral_joints(model):
-        first = pm.getJointId(j.urdf_joints[0])
-        last = pm.getJointId(j.urdf_joints[-1])
-        frame_f = data.oMi[pm.parents[first]] * pm.jointPlacements[first]
-        wrench = (frame_f.actInv(data.oMi[last])).act(data.f[last])
-        f, m = wrench.linear, wrench.angular
-        rows.append(
-            IntervertebralLoad(
-                j.name,
-                j.parent,
-                j.child,
-                float(f[1]),
-                float(f[0]),
-                float(f[2]),
-                float(m[0]),
-                float(m[1]),
-                float(m[2]),
-            )
-        )
-    from .inverse_dynamics import pin_to_coordinate_forces
-
-    return SpinalLoads(tuple(rows), pin_to_coordinate_forces(model, tau))
+    frame = Frame(model, q, velocity=velocity, acceleration=acceleration)
+    column = SpinalColumn(model, geometry)
+    state = geometry.at(frame)
+    id_ = generalized_forces(frame, loads, wrench_joints=column.wrench_joints)
+    residual = id_.forces - state.moment_arms.T @ forces
+    return column.loads(frame, id_.joint_wrenches, state, forces, None, residual)

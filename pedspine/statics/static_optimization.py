@@ -18,15 +18,18 @@ from collections.abc import Iterable, Iterator, Sequence
 import numpy as np
 
 from ..exceptions import UnknownNameError
-from ..model import Model, _import_pinocchio
+from ..frame import Frame
+from ..model import Model
 from ..muscles.capacity import MuscleCapacity
-from ..muscles.geometry import MuscleGeometry
-from .inverse_dynamics import inverse_dynamics
-from .loads import Load
+from ..muscles.geometry import MuscleGeometry, MuscleGeometryState
+from ..threads import single_threaded
+from .inverse_dynamics import generalized_forces
+from .loads import Load, check_loads
 from .problem import StaticOptimizationProblem, build_problem
 from .reserves import CoordinateReserves, PointActuator
 from .result import StaticOptimizationResult
-from .solver import QPSolver
+from .solver import QPSolution, QPSolver
+from .spinal_loads import SpinalColumn
 
 __all__ = [
     "CoordinateReserves",
@@ -40,13 +43,22 @@ __all__ = [
 class StaticOptimization:
     """Static optimisation of one model, reusable along a sequence of frames (warm-started).
 
+    Each frame's kinematics are computed once (:class:`~pedspine.frame.Frame`, on this
+    solver's one Pinocchio ``Data``) and read by the muscle geometry, the supports' Jacobians,
+    inverse dynamics and the spinal loads. BLAS and OpenMP run single-threaded inside
+    :meth:`solve` (:mod:`pedspine.threads`). Instances pickle (for process pools and Dask).
+
     Args:
         model: the model.
         reserves: coordinate reserve actuators (weak by default, always reported).
         point_actuators: bounded force actuators at body points (floor, plate, table).
         use_muscle_physiology: capacity from the force-length curve and pennation (True), or
             plain max isometric force (False), as OpenSim's option of the same name.
-        backend: "dense", "sparse" or "auto" (ProxQP; see :mod:`.solver`).
+        backend: "auto" (ProxQP dense up to 50 variables, the dual method above), "dense" or
+            "sparse" (ProxQP), or "dual" (pedspine's semismooth Newton method on the QP's dual,
+            ProxQP sparse as its fallback); see :mod:`.solver`.
+        max_iter: iteration limit of the QP solver (the dual method stops at
+            ``min(max_iter, 50)`` and falls back to ProxQP).
     """
 
     def __init__(
@@ -67,12 +79,16 @@ class StaticOptimization:
                     "independent coordinate", name, model.independent_coordinates
                 )
         self.point_actuators = tuple(point_actuators)
-        for pa in self.point_actuators:
-            model.body_frame_id(pa.body)  # raises UnknownNameError with suggestions
+        layout = model.kinematic_layout
+        self._point_body = np.array(
+            [layout.index(pa.body, model) for pa in self.point_actuators], dtype=int
+        )
+        self._point_location = np.array([pa.point_m for pa in self.point_actuators]).reshape(-1, 3)
         self.geometry = MuscleGeometry(model)
         self.capacity = MuscleCapacity(
             model.sidecar.muscles, use_muscle_physiology=use_muscle_physiology
         )
+        self.spine = SpinalColumn(model, self.geometry)
         self.solver = QPSolver(backend, max_iter=max_iter)
         self._reserve_optimal = np.array(
             [
@@ -90,46 +106,51 @@ class StaticOptimization:
             tuple(model.independent_coordinates),
             tuple(pa.name for pa in self.point_actuators),
         )
+        self._ground_coordinates = ground_coordinates(model)
+        self._weight_N = model.total_mass_kg() * float(
+            np.linalg.norm(model.pin_model.gravity.linear)
+        )
         self._point_max_force_N = np.array([pa.max_force_N for pa in self.point_actuators])
         self._previous_x: np.ndarray | None = None
         self._data = model.pin_model.createData()
         self.last_timings_s: dict[str, float] = {}
 
-    def point_jacobians(self, q: np.ndarray) -> np.ndarray:
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state["_data"] = None  # Pinocchio's Data is scratch space: made anew after unpickling
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._data = self.model.pin_model.createData()
+
+    def frame(self, q: np.ndarray, *, velocity=None, acceleration=None) -> Frame:
+        """The kinematics of one frame, on this solver's Pinocchio data."""
+        return Frame(self.model, q, velocity=velocity, acceleration=acceleration, data=self._data)
+
+    def point_jacobians(self, frame: Frame) -> np.ndarray:
         """(n_point_actuators, 3, n_coordinates) Jacobians of the actuator points, ground axes."""
-        pin = _import_pinocchio()
-        pm, data = self.model.pin_model, self._data
-        out = np.zeros((len(self.point_actuators), 3, len(self.model.independent_coordinates)))
         if not self.point_actuators:
-            return out
-        pin.computeJointJacobians(pm, data, q)
-        lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        for k, pa in enumerate(self.point_actuators):
-            f = self.model.body_frame_id(pa.body)
-            placement = pin.updateFramePlacement(pm, data, f)
-            jac = pin.getFrameJacobian(pm, data, f, lwa)
-            r = placement.rotation @ np.asarray(pa.point_m)
-            jp = jac[:3] - np.cross(r[:, None], jac[3:], axis=0)
-            out[k] = self.geometry.to_coordinate_columns(jp)
-        return out
+            return np.zeros((0, 3, self.model.n_coordinates))
+        points = frame.points_in_ground(self._point_body, self._point_location)
+        return frame.point_jacobians(self._point_body, points)
 
     def build(
-        self, q: np.ndarray, loads: Iterable[Load] = (), *, velocity=None, acceleration=None
-    ) -> tuple[StaticOptimizationProblem, np.ndarray]:
-        """The QP of one frame, and the muscle capacities (N) it used."""
+        self, frame: Frame, loads: Sequence[Load] = ()
+    ) -> tuple[StaticOptimizationProblem, np.ndarray, MuscleGeometryState, np.ndarray]:
+        """The QP of one frame, the muscle capacities (N) it used, the muscle geometry and the
+        RNEA wrenches of the spinal levels."""
         t0 = time.perf_counter()
-        geometry = self.geometry.at(q)
+        geometry = self.geometry.at(frame)
         capacity = self.capacity.capacity_N(geometry.lengths_m)
-        point_jac = self.point_jacobians(q)
+        point_jac = self.point_jacobians(frame)
         t1 = time.perf_counter()
-        tau = inverse_dynamics(
-            self.model, q, loads, velocity=velocity, acceleration=acceleration, data=self._data
-        )
+        id_ = generalized_forces(frame, loads, wrench_joints=self.spine.wrench_joints)
         t2 = time.perf_counter()
         problem = build_problem(
             geometry.moment_arms,
             capacity,
-            tau,
+            id_.forces,
             self._reserve_optimal,
             self.reserves.max_normalised,
             point_jac,
@@ -141,7 +162,7 @@ class StaticOptimization:
             "inverse_dynamics": t2 - t1,
             "build_qp": time.perf_counter() - t2,
         }
-        return problem, capacity
+        return problem, capacity, geometry, id_.joint_wrenches
 
     def solve(
         self,
@@ -152,27 +173,47 @@ class StaticOptimization:
         acceleration=None,
         warm_start: bool = True,
     ) -> StaticOptimizationResult:
-        """Solve one frame; never raises for an unsolved QP (see ``result.status``)."""
-        q = np.asarray(q, dtype=float)
-        loads = list(loads)
-        problem, capacity = self.build(q, loads, velocity=velocity, acceleration=acceleration)
-        solution = self.solver.solve(problem, self._previous_x if warm_start else None)
-        self.last_timings_s["qp"] = solution.solve_time_s
+        """Solve one frame; never raises for an unsolved QP (see ``result.status``).
+
+        Raises:
+            InvalidValueError, UnknownNameError: a bad configuration, rate or load, before any
+                work is done.
+        """
+        loads = check_loads(self.model, loads)
+        with single_threaded():
+            frame = self.frame(q, velocity=velocity, acceleration=acceleration)
+            problem, capacity, geometry, wrenches = self.build(frame, loads)
+            solution = self.solver.solve(problem, self._previous_x if warm_start else None)
+            self.last_timings_s["qp"] = solution.solve_time_s
+            if solution.status == "solved":
+                self._previous_x = solution.x
+            t0 = time.perf_counter()
+            result = self._result(frame, loads, problem, solution, capacity, geometry, wrenches)
+            self.last_timings_s["spinal_loads"] = time.perf_counter() - t0
+        return result
+
+    def _result(self, frame, loads, problem, solution: QPSolution, capacity, geometry, wrenches):
         x = solution.x
-        if solution.status == "solved":
-            self._previous_x = x
         nm, nc = problem.n_muscles, problem.n_reserves
         a = x[:nm]
-        e_p = x[nm + nc :].reshape(-1, 3)
+        forces = a * capacity
+        reserves = x[nm : nm + nc] * self._reserve_optimal
+        point_forces = x[nm + nc :].reshape(-1, 3) * self._point_max_force_N.reshape(-1, 1)
+        points = frame.points_in_ground(self._point_body, self._point_location)
+        spinal = self.spine.loads(
+            frame, wrenches, geometry, forces, (self._point_body, points, point_forces), reserves
+        )
+        arms = geometry.moment_arms
+        actuated = np.bincount(arms.indices, weights=np.abs(arms.data), minlength=nc) > 0
         return StaticOptimizationResult(
             muscle_names=self._names[0],
             coordinate_names=self._names[1],
             point_actuator_names=self._names[2],
             activations=a,
-            muscle_forces_N=a * capacity,
+            muscle_forces_N=forces,
             capacity_N=capacity,
-            reserve_torques=x[nm : nm + nc] * self._reserve_optimal,
-            point_actuator_forces_N=e_p * self._point_max_force_N.reshape(-1, 1),
+            reserve_torques=reserves,
+            point_actuator_forces_N=point_forces,
             tau_required=problem.b,
             status=solution.status,
             cost=problem.cost(x),
@@ -180,7 +221,16 @@ class StaticOptimization:
             iterations=solution.iterations,
             solve_time_s=solution.solve_time_s,
             backend=solution.backend,
-            q=q,
+            q=frame.q,
+            velocity=frame.velocity,
+            acceleration=frame.acceleration,
+            loads=loads,
+            point_actuators=self.point_actuators,
+            muscle_actuated=actuated,
+            ground_coordinates=self._ground_coordinates,
+            spinal_loads=spinal,
+            model_name=self.model.name,
+            body_weight_N=self._weight_N,
         )
 
     def iter_solve(self, frames: Iterable) -> Iterator[StaticOptimizationResult]:
@@ -189,11 +239,19 @@ class StaticOptimization:
 
         A frame is a configuration q or a pair (q, loads).
         """
-        for frame in frames:
-            if isinstance(frame, tuple) and len(frame) == 2:
-                yield self.solve(frame[0], frame[1])
-            else:
-                yield self.solve(frame)
+        with single_threaded():
+            for frame in frames:
+                if isinstance(frame, tuple) and len(frame) == 2:
+                    yield self.solve(frame[0], frame[1])
+                else:
+                    yield self.solve(frame)
 
     def solve_sequence(self, frames: Iterable) -> list[StaticOptimizationResult]:
         return list(self.iter_solve(frames))
+
+
+def ground_coordinates(model: Model) -> tuple[str, ...]:
+    """Independent coordinates of the joints whose parent is the ground (the floating base)."""
+    ground = model.sidecar.ground_link
+    joints = {j.name for j in model.sidecar.joints if j.parent == ground}
+    return tuple(c for c in model.independent_coordinates if model.coordinates[c].joint in joints)
