@@ -40,7 +40,6 @@ from pedspine.osim.writer import (
     write_osim_file,
 )
 
-
 #: fields the writer cannot keep (checked separately)
 NOT_KEPT = {"source_file", "source_sha256", "version", "skipped_forces", "source_components"}
 #: axes and frame transforms: normalised axes and X-Y-Z angles reproduce them to rounding
@@ -90,8 +89,11 @@ def differences(a, b, where: str = "model", tol: float = 0.0) -> list[str]:
     if isinstance(a, list | tuple) and not isinstance(a, str):
         if len(a) != len(b):
             return [f"{where}: length {len(a)} vs {len(b)}"]
-        return [d for i, (x, y) in enumerate(zip(a, b, strict=True)) for d in
-                differences(x, y, f"{where}[{i}]", tol)]  # fmt: skip
+        return [
+            d
+            for i, (x, y) in enumerate(zip(a, b, strict=True))
+            for d in differences(x, y, f"{where}[{i}]", tol)
+        ]
     if isinstance(a, np.ndarray):
         ok = a.shape == np.shape(b) and float(np.max(np.abs(a - b), initial=0.0)) <= tol
         return [] if ok else [f"{where}: {a} vs {b}"]
@@ -105,7 +107,7 @@ def differences(a, b, where: str = "model", tol: float = 0.0) -> list[str]:
         "cyclistFullBodyMuscle",
         "Christophy2012_lumbar_skeleton",
         "synthetic",
-    ],  # fmt: skip
+    ],
 )
 def test_round_trip_keeps_every_field_the_reader_keeps(name):
     source = read_osim(_source(name))
@@ -125,7 +127,8 @@ def test_round_trip_test_sees_a_changed_field():
     """The comparison above is not blind: one changed number is found."""
     source = read_osim(_source("gait2354_simbody"))
     changed = copy.deepcopy(source)
-    changed.muscles[3].path[1].location_m = changed.muscles[3].path[1].location_m + [0, 1e-15, 0]
+    point = changed.muscles[3].path[1]
+    point.location_m = point.location_m + np.array([0, 1e-15, 0])
     found = differences(source, _reread(write_osim(changed, approximation=None)))
     assert len(found) == 1 and "muscles[3].path[1].location_m" in found[0], found
 
@@ -181,8 +184,9 @@ def test_linearised_uses_the_conversion_lines():
     assert knee.translations[1].function == fn.Linear(*line)
     assert len(made) == 4
     # the input is left alone
-    assert isinstance(next(j for j in source.joints if j.name == "knee_r").translations[1]
-                      .function, fn.SimmSpline)  # fmt: skip
+    assert isinstance(
+        next(j for j in source.joints if j.name == "knee_r").translations[1].function, fn.SimmSpline
+    )
 
 
 def test_osim_text_of_checks_the_conversion():
@@ -212,8 +216,9 @@ def test_changed_standard_joint_is_written_as_custom_joint(tmp_path):
     theirs, _ = loaded(changed)
     rng = np.random.default_rng(3)
     for _ in range(5):
-        pose = {c: rng.uniform(*theirs.coordinates[c].range_si) for c in
-                theirs.independent_coordinates}  # fmt: skip
+        pose = {
+            c: rng.uniform(*theirs.coordinates[c].range_si) for c in theirs.independent_coordinates
+        }
         a = ours.body_placements(ours.configuration(pose))
         b = theirs.body_placements(theirs.configuration(pose))
         assert max(np.max(np.abs(a[k] - b[k])) for k in b) < 1e-12
@@ -339,3 +344,25 @@ def test_written_model_gravity_forces_as_pedspine(name):
         for c in ours:
             worst = max(worst, (abs(ours[c] - theirs[c]), c))
     assert len(ours) > 0 and worst[0] < FORCE_TOL, worst
+
+
+@requires_opensim
+@pytest.mark.opensim
+def test_functions_as_read_differ_from_the_urdf(tmp_path):
+    """The cross-checks above can fail: Gait2354 written with its knee splines as read
+    (``approximation=None``) puts the shanks millimetres away from pedspine's URDF."""
+    from test_osim_vs_opensim import pose_both
+
+    from pedspine.opensim_peer import OpenSimPeer
+
+    model, _ = written_pair("gait2354_simbody")
+    path = write_osim_file(
+        read_osim(source_model("gait2354_simbody")), tmp_path / "g.osim", approximation=None
+    )
+    peer = OpenSimPeer(path)
+    worst = 0.0
+    for pose in _poses(model):
+        q, _, data = pose_both(model, peer, pose)
+        ours, theirs = model.body_placements(q, data), peer.body_placements()
+        worst = max(worst, *(np.linalg.norm(ours[b][:3, 3] - theirs[b][:3, 3]) for b in theirs))
+    assert worst > 1e-3, worst

@@ -1,4 +1,5 @@
-"""OpenSim model import: .osim (format 4.x) to URDF + muscle-path sidecar + import report."""
+"""OpenSim model import: .osim (format 4.x) to URDF + muscle-path sidecar + import report; and
+the way back, a read (merged, scaled) model written as .osim (:mod:`pedspine.osim.writer`)."""
 
 from __future__ import annotations
 
@@ -10,8 +11,17 @@ from ..files import write_all_or_nothing
 from ..sidecar import dumps
 from .convert import Conversion, convert, report_text
 from .reader import OsimModel, read_osim
+from .writer import osim_text_of, write_osim, write_osim_file
 
-__all__ = ["ImportResult", "OsimModel", "import_osim", "read_osim"]
+__all__ = [
+    "ImportResult",
+    "OsimModel",
+    "import_osim",
+    "osim_text_of",
+    "read_osim",
+    "write_osim",
+    "write_osim_file",
+]
 
 
 @dataclass(frozen=True)
