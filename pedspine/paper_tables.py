@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numbers
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 
 from .data import load_table
 from .exceptions import InvalidValueError, UnknownNameError
@@ -75,7 +75,7 @@ def _check_age(age_years: object) -> int:
     return int(age_years)  # type: ignore[call-overload]
 
 
-@lru_cache(maxsize=None)
+@cache
 def _by_sex_age(table: str) -> dict[tuple[str, int], dict[str, object]]:
     return {(str(r["sex"]), int(r["age_years"])): r for r in load_table(table)}  # type: ignore[call-overload]
 
@@ -148,7 +148,7 @@ class Alignment:
     sacral_slope_deg: float
 
 
-@lru_cache(maxsize=None)
+@cache
 def _alignment_rows() -> dict[int, dict[str, float]]:
     out: dict[int, dict[str, float]] = {}
     for r in load_table(_A4):
@@ -201,7 +201,7 @@ class Overview:
     thoracic_kyphosis_deg: float
 
 
-@lru_cache(maxsize=None)
+@cache
 def _overview_rows() -> dict[int, dict[str, object]]:
     return {int(r["age_years"]): r for r in load_table(_T1)}  # type: ignore[call-overload]
 
@@ -217,7 +217,7 @@ def overview(sex: str, age_years: int) -> Overview:
     return Overview(**values)
 
 
-@lru_cache(maxsize=None)
+@cache
 def _postures() -> dict[tuple[str, str], dict[str, float]]:
     out: dict[tuple[str, str], dict[str, float]] = {}
     for table in _POSTURE_TABLES:

@@ -86,7 +86,7 @@ def paper_cells(caption: str, header_rows: int) -> dict[tuple[str, str, str], st
             section = bold[1]
             continue
         assert len(row) == width, f"{caption}: row {row[0]!r} has {len(row)} cells, not {width}"
-        for label, value in zip(labels[1:], row[1:]):
+        for label, value in zip(labels[1:], row[1:], strict=True):
             key = (section, row[0], label)
             assert key not in cells, f"{caption}: duplicate cell {key}"
             cells[key] = value
@@ -110,6 +110,7 @@ def wide_cells(name: str, columns: dict[str, str], sexed: bool) -> dict:
     assert list(rows[0]) == [*keys, *columns.values()], name
     cells = {}
     for row in rows:
+        assert None not in row and "" not in row.values(), f"{name}: ragged or empty {row}"
         section = {v: k for k, v in SEX_SECTIONS.items()}[row["sex"]] if sexed else None
         for label, column in columns.items():
             cells[(section, row["age_years"], label)] = row[column]
@@ -267,3 +268,281 @@ def test_every_paper_csv_is_checked_and_documented():
     sources = (TABLES / "SOURCES.md").read_text(encoding="utf-8")
     for name in checked:
         assert f"`{name}.csv`" in sources, name
+
+
+# ------------------------------------------------ invariants of the printed values (no paper)
+
+LIMBS = ("upper_leg", "lower_leg", "foot", "upper_arm", "forearm", "hand")
+
+
+def by_sex_age(name: str) -> dict[tuple[str, str], dict[str, str]]:
+    return {(r["sex"], r["age_years"]): r for r in csv_rows(name)}
+
+
+def alignment_text() -> dict[str, dict[str, Decimal]]:
+    out: dict[str, dict[str, Decimal]] = defaultdict(dict)
+    for r in csv_rows("paper_a4_alignment"):
+        out[r["age_years"]][r["quantity"]] = Decimal(r["angle_deg"])
+    return out
+
+
+def test_mass_fractions_sum_to_one_within_their_rounding():
+    """Head-neck + upper trunk + lower trunk/pelvis + two of each limb segment = 1. Each of the
+    nine printed fractions is rounded to 0.001, so the sum may be off by up to
+    0.0005 x (3 + 2 x 6) = 0.0075. Measured (same for both sexes): 0.997 (age 13) to 1.002
+    (ages 6 and 18), worst deviation 0.003."""
+    deviations = {}
+    for key, r in by_sex_age("paper_a2_masses").items():
+        trunk = sum(Decimal(r[f"{s}_fraction_of_mass"]) for s in _A2_SEGMENTS.values())
+        total = trunk + sum(Decimal(r[f"{s}_fraction_of_mass"]) for s in LIMBS)
+        deviations[key] = abs(total - 1)
+    assert max(deviations.values()) <= Decimal("0.0075"), deviations
+    assert max(deviations.values()) == Decimal("0.003")  # the measured worst: age 13
+
+
+def test_girls_mass_fractions_are_the_boys():
+    """§2.2.1: Jensen's (1989) boys' equations were used for the girls' mass distribution."""
+    rows = by_sex_age("paper_a2_masses")
+    for age in AGES:
+        boy, girl = rows[("male", age)], rows[("female", age)]
+        assert {k: v for k, v in boy.items() if k.endswith("_fraction_of_mass")} == {
+            k: v for k, v in girl.items() if k.endswith("_fraction_of_mass")
+        }, age
+
+
+def _within_printed_precision(rounded: str, precise: Decimal, precise_text: str) -> bool:
+    """|rounded - precise| <= half a unit of each one's last printed digit."""
+    half = Decimal(5).scaleb(-len(rounded.split(".")[1]) - 1)
+    half += Decimal(5).scaleb(-len(precise_text.split(".")[1]) - 1)
+    return abs(Decimal(rounded) - precise) <= half
+
+
+def test_table1_is_tables_a1_a2_rounded():
+    """Table 1's heights, masses and trunk fractions against A1/A2 to their printed precision;
+    rounding A1/A2 half-up reproduces Table 1 except three cells where the dropped digit is a
+    printed 5 and Table 1 rounds down (so Table 1 was rounded from unrounded values)."""
+    a1, a2 = by_sex_age("paper_a1_lengths"), by_sex_age("paper_a2_masses")
+    pairs = {  # Table 1 column (sex suffix added when per sex) -> (table, column, scale)
+        "height_m": (a1, "height_cm", Decimal("0.01")),
+        "upper_body_height_fraction_of_height": (a1, "trunk_head_neck_fraction_of_height", 1),
+        "mass_kg": (a2, "mass_kg", 1),
+        "head_neck_mass_fraction_of_mass": (a2, "head_neck_fraction_of_mass", 1),
+        "upper_trunk_mass_fraction_of_mass": (a2, "upper_trunk_fraction_of_mass", 1),
+        "lower_trunk_mass_fraction_of_mass": (a2, "lower_trunk_pelvis_fraction_of_mass", 1),
+    }
+    not_half_up = set()
+    for row in csv_rows("paper_table1_overview"):
+        for sex in pt.SEXES:
+            for name, (table, column, scale) in pairs.items():
+                printed = row.get(f"{name}_{sex}", row.get(name))
+                text = table[(sex, row["age_years"])][column]
+                precise = Decimal(text) * scale
+                assert _within_printed_precision(printed, precise, str(precise)), (sex, row)
+                digits = Decimal(printed).as_tuple().exponent
+                if precise.quantize(Decimal(1).scaleb(digits), ROUND_HALF_UP) != Decimal(printed):
+                    not_half_up.add((sex, row["age_years"], name))
+    assert not_half_up == {
+        ("male", "16", "upper_body_height_fraction_of_height"),
+        ("male", "17", "upper_trunk_mass_fraction_of_mass"),
+        ("female", "17", "upper_trunk_mass_fraction_of_mass"),
+    }
+
+
+def test_sacral_slope_is_pelvic_incidence_minus_tilt_exactly():
+    """Measured: SS = PI - PT holds exactly in all 13 printed rows of Table A4; and Table 1's
+    pelvic incidence is A4's PI as printed."""
+    angles = alignment_text()
+    assert sorted(angles, key=int) == AGES
+    for age, a in angles.items():
+        assert a["SS"] == a["PI"] - a["PT"], (age, a["PI"], a["PT"], a["SS"])
+    for row in csv_rows("paper_table1_overview"):
+        assert Decimal(row["pelvic_incidence_deg"]) == angles[row["age_years"]]["PI"]
+
+
+def test_table1_lordosis_and_kyphosis_are_sums_of_table_a4():
+    """Measured: lumbar lordosis = L5/S1 + ... + L1/L2 and thoracic kyphosis = -(T11/T12 + ...
+    + T1/T2), exactly, at every age; T12/L1 (0.2 at 6-9, -1.0 at 10-18) is in neither, and
+    adding it to either breaks the equality."""
+    lumbar = ("L5/S1", "L4/L5", "L3/L4", "L2/L3", "L1/L2")
+    angles = alignment_text()
+    for row in csv_rows("paper_table1_overview"):
+        a = angles[row["age_years"]]
+        thoracic = [k for k in a if k.startswith("T") and k != "T12/L1"]
+        assert len(thoracic) == 11
+        lordosis, kyphosis = sum(a[k] for k in lumbar), -sum(a[k] for k in thoracic)
+        assert lordosis == Decimal(row["lumbar_lordosis_deg"]), row["age_years"]
+        assert kyphosis == Decimal(row["thoracic_kyphosis_deg"]), row["age_years"]
+        assert a["T12/L1"] != 0  # so the T12/L1 level really is left out of both
+
+
+def test_table_a5_layout_and_shared_factors():
+    """QL has CSA at L3 and L4 only; measured: the PM factor equals the RA,IO,EO factor in all
+    26 rows (the paper does not say so)."""
+    rows = csv_rows("paper_a5_muscles")
+    assert len(rows) == 26
+    assert [c for c in rows[0] if c.startswith("QL_") and c.endswith("_cm2")] == [
+        "QL_L3_cm2",
+        "QL_L4_cm2",
+    ]
+    assert all(r["PM_factor"] == r["RA_IO_EO_factor"] for r in rows)
+
+
+def postures_text() -> dict[tuple[str, str], dict[str, Decimal]]:
+    out: dict[tuple[str, str], dict[str, Decimal]] = defaultdict(dict)
+    for name in POSTURE_CSVS.values():
+        for r in csv_rows(name):
+            out[(r["study"], r["task"])][r["coordinate"]] = Decimal(r["angle_deg"])
+    return out
+
+
+def test_posture_tables_share_one_task_list():
+    """Tables A6-A8 list the same 16 (study, task) rows in the same order, every coordinate
+    given for every task."""
+    orders = []
+    for name in POSTURE_CSVS.values():
+        rows = csv_rows(name)
+        tasks = list(dict.fromkeys((r["study"], r["task"]) for r in rows))
+        coords = list(dict.fromkeys(r["coordinate"] for r in rows))
+        assert len(rows) == len(tasks) * len(coords), name
+        orders.append(tasks)
+    assert orders[0] == orders[1] == orders[2] and len(orders[0]) == 16
+
+
+def test_polga_spine_angles_add_up_to_the_tasks():
+    """Measured on Polga's rows: spinal FE / LB / AR over L5/S1 ... T1/T2 sum to 14.782, 19.996,
+    30.003 against Table 2's 15° extension, 20° lateral bending, 30° axial rotation (within
+    0.25°); Abs_LB and Abs_AR equal exactly the sum of the five lumbar LB / AR angles."""
+    postures = postures_text()
+    spinal = re.compile(r"(L\d|T\d+)_(L\d|S1|T\d+)_(FE|LB|AR)")
+    lumbar = re.compile(r"L\d_(L\d|S1)_(FE|LB|AR)")
+    for task, axis, target in (
+        ("Extension", "FE", 15),
+        ("Lateral bending", "LB", 20),
+        ("Axial rotation (twisting)", "AR", 30),
+    ):
+        angles = postures[("Polga", task)]
+        total = sum(v for k, v in angles.items() if spinal.fullmatch(k) and k.endswith(axis))
+        assert abs(total - target) <= Decimal("0.25"), (task, total)
+        if axis != "FE":
+            lumbar_sum = sum(
+                v for k, v in angles.items() if lumbar.fullmatch(k) and k.endswith(axis)
+            )
+            assert angles[f"Abs_{axis}"] == lumbar_sum, task
+    assert "Abs_FE" not in postures[("Polga", "Extension")]
+
+
+def test_table2_forces_are_the_masses_times_g():
+    """Each force per point is 9.81 m/s² times the printed mass (per point, or split between
+    the hands where the text says so), rounded to the printed 0.1 N."""
+    for r in csv_rows("paper_table2_idp_tasks"):
+        if not r["force_per_point_N"]:
+            assert r["points"] == "0" and not r["printed_mass_kg"], r["task"]
+            continue
+        per_point_kg = Decimal(r["printed_mass_kg"])
+        if "equally distributed between the hands" in r["task"]:
+            per_point_kg /= int(r["points"])
+        assert abs(Decimal(r["force_per_point_N"]) - per_point_kg * Decimal("9.81")) <= Decimal(
+            "0.05"
+        ), r["task"]
+
+
+# --------------------------------------------------------------------------------- the loader
+
+
+def test_loader_returns_the_tables_values():
+    a1 = by_sex_age("paper_a1_lengths")[("female", "12")]
+    assert pt.height_m("female", 12) == pytest.approx(1.526)
+    assert pt.segment_length_fractions("female", 12)["shank"] == float(
+        a1["shank_fraction_of_height"]
+    )
+    assert pt.segment_lengths_m("female", 12)["thigh"] == pytest.approx(0.235 * 1.526)
+    assert pt.mass_kg("male", 18) == 75.2
+    fractions = pt.segment_mass_fractions("male", 6)
+    assert list(fractions) == list(_A2_SEGMENTS.values()) and fractions["foot"] == 0.020
+    boys = pt.com_and_gyration(18)
+    assert boys.com_fraction_of_length["lower_leg"] == 0.406
+    assert boys.rg_transverse_fraction_of_length["lower_trunk_pelvis"] == 0.346
+    align = pt.alignment_deg(13)
+    levels = list(align.segmental_deg)
+    assert (levels[0], levels[-1]) == ("L5/S1", "T1/T2")
+    assert len(align.segmental_deg) == 17 and align.segmental_deg["T7/T8"] == -6.1
+    assert (align.pelvic_tilt_deg, align.pelvic_incidence_deg, align.sacral_slope_deg) == (
+        8.0,
+        49.2,
+        41.2,
+    )
+
+
+def test_loader_muscles_overview_and_validation():
+    csa = pt.muscle_csa_cm2("female", 6)
+    assert csa["QL"] == {"L3": 1.09, "L4": 1.77} and csa["ES"]["L5"] == 1.43
+    factors = pt.strength_factors("male", 18)
+    assert factors["Overall"] == 1.07 and factors["QL"] == 1.31
+    assert factors["RA"] == factors["IO"] == factors["EO"] == 1.06
+    assert factors["LD"] == factors["Trap"] == 1.08
+    summary = pt.overview("female", 16)
+    assert (summary.height_m, summary.mass_kg, summary.upper_trunk_mass_fraction_of_mass) == (
+        1.63,
+        57.5,
+        0.16,
+    )
+    assert len(pt.validation_tasks()) == 16
+    arms = pt.validation_posture_deg("Schultz", "Hands on chest")
+    assert len(arms) == 20 + 21 + 24
+    assert (arms["shoulder_rot_r"], arms["shoulder_rot_l"], arms["elbow_flexion_l"]) == (
+        44.0,
+        -44.0,
+        140.0,
+    )
+    lumbar = pt.idp_tasks("Lumbar IDP")
+    assert len(lumbar) == 10 and len(pt.idp_tasks()) == 18
+    twist = lumbar[4]
+    assert (twist.force_per_point_N, twist.points, twist.total_force_N) == (98.1, 2, 196.2)
+    assert lumbar[0].force_per_point_N is None and lumbar[0].total_force_N == 0.0
+
+
+@pytest.mark.parametrize("age", [6, 6.0, np.int64(18)])
+def test_whole_years_of_any_number_type(age):
+    assert pt.height_m("male", age) > 1.0
+
+
+@pytest.mark.parametrize("sex", ["boy", "Male", "m", None])
+def test_bad_sex(sex):
+    with pytest.raises(InvalidValueError, match=r"sex = .* expected one of \('male', 'female'\)"):
+        pt.segment_mass_fractions(sex, 10)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("age", [5, 19, 6.5, True, "6", float("nan"), -1])
+def test_bad_age(age):
+    for call in (
+        lambda: pt.height_m("male", age),
+        lambda: pt.com_and_gyration(age),
+        lambda: pt.alignment_deg(age),
+        lambda: pt.overview("female", age),
+    ):
+        with pytest.raises(InvalidValueError, match=r"age_years = .* whole number of years"):
+            call()
+
+
+def test_bad_values_are_refused_before_any_table_is_read(monkeypatch):
+    def no_reading(name):
+        raise AssertionError(f"read {name} before checking the arguments")
+
+    monkeypatch.setattr(pt, "load_table", no_reading)
+    pt._by_sex_age.cache_clear()
+    try:
+        with pytest.raises(InvalidValueError, match="sex"):
+            pt.muscle_csa_cm2("girl", 10)
+        with pytest.raises(InvalidValueError, match="age_years"):
+            pt.strength_factors("female", 4)
+    finally:
+        pt._by_sex_age.cache_clear()
+
+
+def test_unknown_validation_names():
+    with pytest.raises(UnknownNameError, match=r"'Polgar'.*'Polga'"):
+        pt.validation_posture_deg("Polgar", "Extension")
+    with pytest.raises(UnknownNameError, match=r"'Extensions'.*'Extension'"):
+        pt.validation_posture_deg("Polga", "Extensions")
+    with pytest.raises(UnknownNameError, match="IDP region"):
+        pt.idp_tasks("Cervical IDP")
