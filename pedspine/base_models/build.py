@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from ..anatomy import bodies_of, segment_of
 from ..anthropometry import REFERENCE_SUBJECT
 from ..exceptions import BuildError
 from ..model import Model
@@ -41,12 +42,11 @@ from ..osim.reader import OsimModel
 from ..osim.scale import scale_bodies, scale_muscle_lengths
 from ..sidecar import dumps
 from .measure import standing
-from .merge import PSOAS_GROUP, Change, is_leg_body, lock_rib_cage, merge_trunk_and_legs
+from .merge import PSOAS_GROUP, Change, lock_rib_cage, merge_trunk_and_legs
 from .subject import HEAD_ROW, LEG_SEGMENTS, Subject, length_fraction, mass_fraction
 
 TRUNK_SOURCE = "cyclistFullBodyMuscle.osim"
 LEGS_SOURCE = "gait2354_simbody.osim"
-SEGMENT_BODIES = {"thigh": ("femur",), "shank": ("tibia",), "foot": ("talus", "calcn", "toes")}
 #: build self-check tolerances
 STATURE_TOL_M = 1e-6
 MASS_TOL_KG = 1e-9
@@ -107,8 +107,13 @@ def _fixed_path_length(model: Model, path) -> float:
     return float(sum(np.linalg.norm(b - a) for a, b in itertools.pairwise(pts)))
 
 
+def _is_leg(body: str) -> bool:
+    return segment_of(body) in LEG_SEGMENTS
+
+
 def _leg_bodies(segment: str) -> list[str]:
-    return [f"{b}_{s}" for s in "rl" for b in SEGMENT_BODIES[segment]]
+    """Bodies of a leg segment, right side then left (``tables/segments.csv``)."""
+    return [b for s in "rl" for b in bodies_of(segment, s)]
 
 
 def _set_vertex_and_floor(
@@ -167,7 +172,7 @@ def build_male(trunk: OsimModel, legs: OsimModel, name: str = "adult_male") -> B
     f_head = length_fraction(HEAD_ROW, sex)
     vertical_share = sum(f_len[k] * st0.drops_m[k] / st0.lengths_m[k] for k in f_len)
     stature = (st0.c7_m - st0.hip_m) / (1.0 - f_head - vertical_share)
-    m_upper = sum(b.mass_kg for n, b in merged.bodies.items() if not is_leg_body(n))
+    m_upper = sum(b.mass_kg for n, b in merged.bodies.items() if not _is_leg(n))
     f_leg_mass = 2.0 * sum(mass_fraction(row, sex) for row, _ in LEG_SEGMENTS.values())
     mass = m_upper / (1.0 - f_leg_mass)
     subject = Subject(
@@ -182,12 +187,12 @@ def build_male(trunk: OsimModel, legs: OsimModel, name: str = "adult_male") -> B
 
     factors: dict[str, float] = {}
     masses: dict[str, float] = {}
-    for seg in SEGMENT_BODIES:
+    for seg in LEG_SEGMENTS:
         s = subject.segment_length_m(LEG_SEGMENTS[seg][0]) / st0.lengths_m[seg]
         row = LEG_SEGMENTS[seg][0]
         target_mass = subject.segment_mass_kg(row)
         for side in "rl":
-            bodies = [f"{b}_{side}" for b in SEGMENT_BODIES[seg]]
+            bodies = bodies_of(seg, side)
             source_mass = sum(merged.bodies[b].mass_kg for b in bodies)
             for b in bodies:
                 factors[b] = s
@@ -212,7 +217,7 @@ def build_male(trunk: OsimModel, legs: OsimModel, name: str = "adult_male") -> B
     for m in final.muscles:
         if muscle_group(m.name) == PSOAS_GROUP:
             continue
-        if any(is_leg_body(p.body) for p in m.path):
+        if any(_is_leg(p.body) for p in m.path):
             ratios[m.name] = lengths1[m.name] / lengths0[m.name]
     final = scale_muscle_lengths(scaled, ratios)
     changes.append(

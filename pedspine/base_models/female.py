@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import copy
-import re
 
+from ..anatomy import TRUNK_PARTS, bodies_of, landmarks, segment_of, segments
 from ..anthropometry import REFERENCE_SUBJECT
 from ..osim.scale import scale_bodies, scale_muscle_lengths
 from .build import (
@@ -19,29 +19,18 @@ from .measure import standing
 from .merge import Change
 from .subject import HEAD_ROW, LEG_SEGMENTS, Subject, deleva_row, length_fraction, mass_fraction
 
-TRUNK_ROW = "trunk"
-TRUNK_THIGH_ROWS = (
-    "trunk/C7–mid-hip JC",
-    "thigh",
-)  # mass fraction of every trunk body; its length factor is solved for
-#: de Leva row of each non-trunk body (regular expression on the body name)
-BODY_SEGMENTS = (
-    (r"head_neck", HEAD_ROW),
-    (r"humerus_[rl]", "upper_arm"),
-    (r"(ulna|radius)_[rl]", "forearm"),
-    (r"hand_[rl]", "hand"),
-    (r"femur_[rl]", LEG_SEGMENTS["thigh"][0]),
-    (r"tibia_[rl]", LEG_SEGMENTS["shank"][0]),
-    (r"(talus|calcn|toes)_[rl]", LEG_SEGMENTS["foot"][0]),
-)
+#: de Leva row of every trunk body (upper trunk and lower trunk + pelvis together): its mass
+#: fraction; its length factor is solved for, shared with the thigh
+TRUNK_ROW = landmarks("trunk").de_leva_row
+TRUNK_THIGH_ROWS = (TRUNK_ROW, LEG_SEGMENTS["thigh"][0])
+#: segments scaled with their own de Leva row (``tables/segment_landmarks.csv``), table order
+OWN_ROW_SEGMENTS = tuple(s for s in segments() if s not in TRUNK_PARTS and not landmarks(s).parts)
 
 
-def segment_of(body: str) -> str:
-    """de Leva row a body belongs to (``"trunk"`` for every body not listed)."""
-    for pattern, row in BODY_SEGMENTS:
-        if re.fullmatch(pattern, body):
-            return row
-    return TRUNK_ROW
+def deleva_row_of(body: str) -> str:
+    """de Leva row a body belongs to (:data:`TRUNK_ROW` for every trunk body)."""
+    seg = segment_of(body)
+    return TRUNK_ROW if seg in TRUNK_PARTS else landmarks(seg).de_leva_row
 
 
 def _ratio(row: str, of) -> float:
@@ -66,22 +55,19 @@ def derive_female(male: BaseModelBuild, name: str = "adult_female") -> BaseModel
     st = standing(m_male)
     factors = {}
     for b in src.bodies:
-        row = segment_of(b)
+        row = deleva_row_of(b)
         if row != TRUNK_ROW:
             factors[b] = _ratio(row, length_fraction) * k_stature
     # de Leva's female trunk (C7-hip) is longer and her thigh shorter than the male's while
     # their sum changes little: the two rows trade length at the hip joint centre, so trunk
     # and thigh share one factor, solved so that the stature comes out at the subject's.
-    below_knee = sum(
-        st.drops_m[seg] * factors[f"{body}_r"]
-        for seg, body in (("shank", "tibia"), ("foot", "talus"))
-    )
+    below_knee = sum(st.drops_m[seg] * factors[bodies_of(seg, "r")[0]] for seg in ("shank", "foot"))
     f_head = length_fraction(HEAD_ROW, "female")
     trunk_factor = (stature * (1.0 - f_head) - below_knee) / (
         st.c7_m - st.hip_m + st.drops_m["thigh"]
     )
     for b in src.bodies:
-        if segment_of(b) in (TRUNK_ROW, LEG_SEGMENTS["thigh"][0]):
+        if deleva_row_of(b) in (TRUNK_ROW, LEG_SEGMENTS["thigh"][0]):
             factors[b] = trunk_factor
     trunk_thigh_deleva = (
         (
@@ -95,7 +81,7 @@ def derive_female(male: BaseModelBuild, name: str = "adult_female") -> BaseModel
         * k_stature
     )
     raw = {
-        b: body.mass_kg * _ratio(segment_of(b), mass_fraction) * k_mass
+        b: body.mass_kg * _ratio(deleva_row_of(b), mass_fraction) * k_mass
         for b, body in src.bodies.items()
         if body.mass_kg > 0
     }
@@ -127,7 +113,7 @@ def derive_female(male: BaseModelBuild, name: str = "adult_female") -> BaseModel
         "trunk_and_thigh_de_leva": trunk_thigh_deleva,
         **{
             row: _ratio(row, length_fraction) * k_stature
-            for _, row in BODY_SEGMENTS
+            for row in (landmarks(seg).de_leva_row for seg in OWN_ROW_SEGMENTS)
             if row != LEG_SEGMENTS["thigh"][0]
         },
     }

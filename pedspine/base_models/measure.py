@@ -2,7 +2,8 @@
 
 - floor: the lowest calcaneus or toes origin (Gait2354's calcaneus origin lies at the heel's
   sole; the trunk model's own standing pose puts it 3.5 mm above its floor);
-- segment lengths as de Leva defines them (:data:`pedspine.base_models.subject.LEG_SEGMENTS`);
+- segment lengths between the landmarks of ``tables/segment_landmarks.csv`` (as de Leva
+  defines them; :data:`pedspine.base_models.subject.LEG_SEGMENTS`);
 - stature: floor to the ``vertex`` marker. The models have no head geometry, so the build
   places that marker de Leva's vertex-C7 head length (as a fraction of stature) straight above
   the trunk model's C7 marker, the head-neck's long axis being vertical in the neutral pose.
@@ -14,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..anatomy import landmarks
 from ..model import Model
 
 UP = 1  # ground axis pointing up (OpenSim convention: y)
@@ -39,6 +41,21 @@ class Standing:
         return None if self.vertex_m is None else self.vertex_m - self.floor_m
 
 
+LEG_SEGMENTS = ("thigh", "shank", "foot")
+FLOOR_BODIES = ("calcn", "toes")  # the floor is the lowest of their origins
+
+
+def landmark_point(name: str, placements: dict, markers: dict) -> np.ndarray:
+    """Ground position of a landmark of ``tables/segment_landmarks.csv``: ``marker:NAME``, a
+    body (its origin, the centre of the joint it hangs from) or ``mid-hip`` (mid-point of the
+    hip joint centres)."""
+    if name.startswith("marker:"):
+        return markers[name[len("marker:") :]]
+    if name == "mid-hip":
+        return (placements["femur_r"][:3, 3] + placements["femur_l"][:3, 3]) / 2
+    return placements[name][:3, 3]
+
+
 def standing(model: Model, q: np.ndarray | None = None) -> Standing:
     """Measure ``model`` at ``q`` (default: its neutral pose)."""
     q = model.pose() if q is None else q
@@ -48,16 +65,17 @@ def standing(model: Model, q: np.ndarray | None = None) -> Standing:
     def pos(body: str) -> np.ndarray:
         return x[body][:3, 3]
 
-    lengths: dict[str, list[float]] = {"thigh": [], "shank": [], "foot": []}
-    drops: dict[str, list[float]] = {"thigh": [], "shank": [], "foot": []}
-    floor = min(pos(f"{b}_{s}")[UP] for b in ("calcn", "toes") for s in "rl")
+    lengths: dict[str, list[float]] = {k: [] for k in LEG_SEGMENTS}
+    drops: dict[str, list[float]] = {k: [] for k in LEG_SEGMENTS}
+    floor = min(pos(f"{b}_{s}")[UP] for b in FLOOR_BODIES for s in "rl")
     for s in "rl":
-        hip, knee, ankle = pos(f"femur_{s}"), pos(f"tibia_{s}"), pos(f"talus_{s}")
-        lengths["thigh"].append(float(np.linalg.norm(hip - knee)))
-        lengths["shank"].append(float(np.linalg.norm(knee - ankle)))
-        lengths["foot"].append(float(np.linalg.norm(mk[f"{s}cal"] - mk[f"{s}toe"])))
-        drops["thigh"].append(float(hip[UP] - knee[UP]))
-        drops["shank"].append(float(knee[UP] - ankle[UP]))
+        for seg in LEG_SEGMENTS:
+            top, bottom = (landmark_point(p, x, mk) for p in landmarks(seg).endpoints(s))
+            lengths[seg].append(float(np.linalg.norm(top - bottom)))
+            if seg != "foot":
+                drops[seg].append(float(top[UP] - bottom[UP]))
+        # the foot spans from the ankle joint centre (the shank's distal end) down to the floor
+        ankle = landmark_point(landmarks("shank").endpoints(s)[1], x, mk)
         drops["foot"].append(float(ankle[UP] - floor))
     return Standing(
         floor_m=float(floor),

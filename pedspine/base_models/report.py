@@ -8,9 +8,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .. import __version__
+from ..anatomy import bodies_of, body_side, is_trunk_body, landmarks
 from ..model import Model
 from ..muscle_geometry import MuscleGeometry
-from .measure import Standing
+from .measure import Standing, landmark_point
 from .subject import LEG_SEGMENTS
 
 if TYPE_CHECKING:
@@ -78,42 +79,39 @@ def reserve_actuated(model: Model, changes) -> list[dict[str, str]]:
     return out
 
 
-#: segment -> (bodies it is made of (right side for limbs), its endpoints in the model)
+#: report segment -> segment of ``tables/segments.csv`` / ``segment_landmarks.csv``
 SEGMENTS = {
-    "head": (("head_neck",), ("marker:vertex", "marker:c7")),
-    "trunk": ((), ("marker:c7", "mid-hip")),
-    "upper_arm": (("humerus_r",), ("humerus_r", "ulna_r")),
-    "forearm": (("ulna_r", "radius_r"), ("ulna_r", "hand_r")),
-    "hand": (("hand_r",), None),
-    "thigh": (("femur_r",), ("femur_r", "tibia_r")),
-    "shank": (("tibia_r",), ("tibia_r", "talus_r")),
-    "foot": (("talus_r", "calcn_r", "toes_r"), ("marker:rcal", "marker:rtoe")),
+    "head": "head_neck",
+    "trunk": "trunk",
+    "upper_arm": "upper_arm",
+    "forearm": "forearm",
+    "hand": "hand",
+    "thigh": "thigh",
+    "shank": "shank",
+    "foot": "foot",
 }
-LIMB = ("humerus", "ulna", "radius", "hand", "femur", "tibia", "talus", "calcn", "toes")
 
 
 def segment_table(model: Model, masses: dict[str, float]) -> dict[str, dict[str, object]]:
-    """Length (m, between the endpoints named) and mass (kg) of each segment at the neutral
-    pose; limbs are the right side, the trunk is every body that is not head or limb."""
+    """Length (m, between the landmarks of ``tables/segment_landmarks.csv``) and mass (kg) of
+    each segment at the neutral pose; limbs are the right side, the trunk is every body of the
+    upper trunk and the lower trunk + pelvis (all but head and limbs)."""
     q = model.pose()
     x = model.body_placements(q)
     mk = model.marker_positions(q)
-
-    def point(name: str) -> np.ndarray:
-        if name.startswith("marker:"):
-            return mk[name[len("marker:") :]]
-        if name == "mid-hip":
-            return (x["femur_r"][:3, 3] + x["femur_l"][:3, 3]) / 2
-        return x[name][:3, 3]
-
     out = {}
-    for seg, (bodies, ends) in SEGMENTS.items():
+    for key, seg in SEGMENTS.items():
         if seg == "trunk":
-            bodies = tuple(b for b in masses if b != "head_neck" and not b.startswith(LIMB))
-        out[seg] = {
+            bodies = tuple(b for b in masses if is_trunk_body(b))
+        else:
+            bodies = tuple(b for b in bodies_of(seg) if body_side(b) in ("r", ""))
+        ends = landmarks(seg).endpoints("r")
+        out[key] = {
             "length_m": None
             if ends is None
-            else float(np.linalg.norm(point(ends[0]) - point(ends[1]))),
+            else float(
+                np.linalg.norm(landmark_point(ends[0], x, mk) - landmark_point(ends[1], x, mk))
+            ),
             "endpoints": None if ends is None else list(ends),
             "mass_kg": float(sum(masses[b] for b in bodies)),
             "bodies": "all but head and limbs" if seg == "trunk" else list(bodies),

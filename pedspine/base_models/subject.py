@@ -10,17 +10,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ..anatomy import landmarks
 from ..anthropometry import REFERENCE_SUBJECT, Segment, segments
 from ..exceptions import InvalidValueError
 
-#: model segment -> de Leva row (name, or name/endpoints of an alternative row) and what in the
-#: model realises its endpoints
+#: leg segment -> de Leva row (name, or name/endpoints of an alternative row) and what in the
+#: model realises its endpoints (``tables/segment_landmarks.csv``)
 LEG_SEGMENTS = {
-    "thigh": ("thigh", "hip JC (femur origin) to knee JC (tibia origin)"),
-    "shank": ("shank/knee JC–ankle JC", "knee JC (tibia origin) to ankle JC (talus origin)"),
-    "foot": ("foot", "heel marker to toe-tip marker (?cal, ?toe)"),
+    k: (landmarks(k).de_leva_row, landmarks(k).description) for k in ("thigh", "shank", "foot")
 }
-HEAD_ROW = "head/vertex–C7"
+HEAD_ROW = landmarks("head_neck").de_leva_row
 
 
 def deleva_row(key: str, sex: str) -> Segment:
