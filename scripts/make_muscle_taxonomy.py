@@ -30,11 +30,10 @@ import sys
 from functools import cache
 from pathlib import Path
 
-import numpy as np
-
 REPO = Path(__file__).resolve().parents[1]
 OUT = REPO / "tables" / "muscle_taxonomy.csv"
 MODELS = ("adult_male", "adult_female")
+UP = 1  # ground axis pointing up (OpenSim: y)
 
 #: (name pattern, group, subgroup), first match wins
 RULES = (
@@ -184,7 +183,9 @@ def levels(bodies: set[str]) -> tuple[str, str]:
 
 
 def crossed_levels(model_name: str) -> dict[str, tuple[int, ...]]:
-    """Muscle -> lumbar levels k whose mid-vertebral transverse plane its path crosses."""
+    """Muscle -> lumbar levels k whose transverse plane its path crosses at the neutral pose:
+    the horizontal plane (ground y up) through the mid-point of vertebra Lk's two joint centres
+    (the origins of ``lumbar{k}`` and ``lumbar{k-1}``)."""
     import pinocchio as pin
 
     from pedspine.model import Model
@@ -196,17 +197,11 @@ def crossed_levels(model_name: str) -> dict[str, tuple[int, ...]]:
     pin.framesForwardKinematics(model.pin_model, data, q)
     values = model.coordinate_values(q)
     x = model.body_placements(q)
+    height = {k: (x[f"lumbar{k}"][UP, 3] + x[f"lumbar{k - 1}"][UP, 3]) / 2 for k in (3, 4, 5)}
     out = {}
     for m in model.sidecar.muscles:
-        pts = path_points_in_ground(model, data, m, values)
-        crossed = []
-        for k in (3, 4, 5):
-            lower, upper = x[f"lumbar{k}"][:3, 3], x[f"lumbar{k - 1}"][:3, 3]
-            normal = (upper - lower) / np.linalg.norm(upper - lower)
-            side = (pts - (lower + upper) / 2) @ normal
-            if side.min() < 0 < side.max():
-                crossed.append(k)
-        out[m.name] = tuple(crossed)
+        y = path_points_in_ground(model, data, m, values)[:, UP]
+        out[m.name] = tuple(k for k, h in height.items() if y.min() < h < y.max())
     return out
 
 
