@@ -304,7 +304,7 @@ def test_written_model_places_bodies_and_markers_as_pedspine(name):
 def test_written_model_muscle_lengths_as_pedspine(name):
     from test_osim_vs_opensim import pose_both
 
-    from pedspine.muscle_geometry import MuscleGeometry
+    from pedspine.muscles.geometry import MuscleGeometry
 
     model, peer = written_pair(name)
     geometry = MuscleGeometry(model)
