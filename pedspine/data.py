@@ -1,4 +1,5 @@
-"""Where pedspine's data files live: ``urdf/`` and ``tables/``.
+"""Where pedspine's data files live: ``urdf/`` (with the source models in ``urdf/sources/``)
+and ``tables/``.
 
 In a source checkout they are the repository's top-level folders; in an installed wheel they
 ship as ``pedspine/_data/urdf`` and ``pedspine/_data/tables``. Everything that reads them
@@ -24,6 +25,21 @@ def _root(kind: str) -> Path:
 def urdf_dir() -> Path:
     """Folder of the shipped models (URDF + sidecar)."""
     return _root("urdf")
+
+
+def sources_dir() -> Path:
+    """Folder of the source OpenSim models (``urdf/sources/``: .osim files, their licences and
+    provenance in its README)."""
+    return urdf_dir() / "sources"
+
+
+def source_model(name: str) -> Path:
+    """Path of a source OpenSim model, e.g. ``source_model("gait2354_simbody")``."""
+    path = sources_dir() / f"{name}.osim"
+    if not path.is_file():
+        known = sorted(p.stem for p in sources_dir().glob("*.osim"))
+        raise UnknownNameError("source model", name, known)
+    return path
 
 
 def tables_dir() -> Path:

@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-DEFAULT_MODEL = REPO.parent / "shared" / "models" / "cyclistFullBodyMuscle.osim"
+DEFAULT_MODEL = REPO / "urdf" / "sources" / "cyclistFullBodyMuscle.osim"
 TARGET_S = 5.0
 
 

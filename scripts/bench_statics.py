@@ -30,7 +30,7 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-SHARED = REPO.parent / "shared" / "models"
+SHARED = REPO / "urdf" / "sources"  # copies of ../shared/models
 POSES_DEG = [
     {},
     {"hip_flexion_r": 20, "hip_flexion_l": 20},

@@ -1,4 +1,5 @@
-"""Shared fixtures: the source models of ../shared/models, imported once per session."""
+"""Shared fixtures: the source models of urdf/sources (copies of ../shared/models), imported
+once per session."""
 
 from __future__ import annotations
 
@@ -8,18 +9,18 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-SHARED_MODELS = REPO.parent / "shared" / "models"
+SOURCES = REPO / "urdf" / "sources"  # the project's copies of the source models
+SHARED_MODELS = REPO.parent / "shared" / "models"  # where they came from (not needed to run)
 SOURCE_MODELS = ("gait2354_simbody", "cyclistFullBodyMuscle", "Christophy2012_lumbar_skeleton")
 
 HAVE_OPENSIM = importlib.util.find_spec("opensim") is not None
 OPENSIM_REASON = "the opensim wheel (OpenSim 4.6) is not installed: pip install '.[opensim]'"
-SHARED_REASON = f"the source models are not present at {SHARED_MODELS}"
 
 
 def source_model(name: str) -> Path:
-    path = SHARED_MODELS / f"{name}.osim"
-    if not path.is_file():
-        pytest.skip(reason=SHARED_REASON)
+    """The project's copy of a source model (a missing copy is a broken checkout: it fails)."""
+    path = SOURCES / f"{name}.osim"
+    assert path.is_file(), f"source model {path} is missing from the repository"
     return path
 
 

@@ -380,8 +380,8 @@ def test_rib_cage_moves_with_the_thoracic_spine():
 
 
 def test_rebuild_gives_identical_bytes(tmp_path):
-    if not SHARED_MODELS.is_dir():
-        pytest.skip(reason=f"the source models are not at {SHARED_MODELS}")
+    """The build script, on its default sources (urdf/sources), rewrites urdf/base byte for
+    byte."""
     import importlib.util
 
     spec = importlib.util.spec_from_file_location(

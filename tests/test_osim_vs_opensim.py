@@ -1,6 +1,6 @@
 """The imported models against OpenSim 4.6 on the same seeded random poses.
 
-For each source model of ../shared/models, 20 poses uniformly within the coordinate ranges:
+For each source model of urdf/sources, 20 poses uniformly within the coordinate ranges:
 
 * body origins and orientations agree within 1e-6 m / 1e-6 rad, except downstream of joints
   the import report lists as approximated, where the report's bound must hold instead;

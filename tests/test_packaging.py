@@ -22,6 +22,8 @@ root = pathlib.Path(sys.prefix).resolve()
 assert pathlib.Path(pedspine.__file__).resolve().is_relative_to(root), pedspine.__file__
 assert data.urdf_dir().resolve().is_relative_to(root), data.urdf_dir()
 assert data.tables_dir().is_dir(), data.tables_dir()
+assert data.source_model("gait2354_simbody").resolve().is_relative_to(root)
+assert (data.sources_dir() / "README.md").is_file(), data.sources_dir()
 m = Model.shipped("gait2354_simbody")
 print("OK", m.pin_model.nq, len(m.sidecar.muscles), sorted(data.shipped_models()))
 """

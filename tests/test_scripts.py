@@ -6,7 +6,7 @@ import importlib.util
 import json
 
 import pytest
-from conftest import HAVE_OPENSIM, REPO, SHARED_MODELS
+from conftest import HAVE_OPENSIM, REPO
 
 
 def load_script(name):
@@ -14,10 +14,6 @@ def load_script(name):
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
-
-
-NO_SHARED = f"the source models are not at {SHARED_MODELS}"
-pytestmark = pytest.mark.skipif(not SHARED_MODELS.is_dir(), reason=NO_SHARED)
 
 
 def test_import_shared_models_main_job(tmp_path, capsys):

@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 import pytest
-from conftest import SHARED_MODELS, SOURCE_MODELS, source_model
+from conftest import SOURCE_MODELS, source_model
 
 from pedspine import data
 from pedspine.model import Model
@@ -97,9 +97,8 @@ def test_sidecar_records_source_provenance(name):
     _, sidecar = data.model_files(name)
     doc = json.loads(sidecar.read_text())
     assert doc["source"]["file"] == f"{name}.osim"
-    path = SHARED_MODELS / f"{name}.osim"
-    if path.is_file():
-        assert doc["source"]["sha256"] == hashlib.sha256(path.read_bytes()).hexdigest(), name
+    path = source_model(name)
+    assert doc["source"]["sha256"] == hashlib.sha256(path.read_bytes()).hexdigest(), name
 
 
 def test_cyclist_counts_match_its_description():
