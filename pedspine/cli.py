@@ -1,11 +1,19 @@
-"""The ``pedspine`` command line."""
+"""The ``pedspine`` command line (also ``python -m pedspine``)."""
 
 from __future__ import annotations
 
 import argparse
 import sys
 
-from .exceptions import PedspineError
+from . import __version__
+from .exceptions import OutputPathError, PedspineError
+
+DESCRIPTION = (
+    "pedspine: musculoskeletal models of children and adolescents with an articulated "
+    "thoracolumbar spine (Pinocchio + ProxQP)."
+)
+#: The command-line option behind each kind of output OutputPathError reports.
+OUTPUT_OPTIONS = {"output folder": "--out", "output name": "--name", "output file": "--out/--name"}
 
 
 def _import_osim(args: argparse.Namespace) -> int:
@@ -18,15 +26,22 @@ def _import_osim(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="pedspine", description=__doc__)
+    parser = argparse.ArgumentParser(prog="pedspine", description=DESCRIPTION)
+    parser.add_argument("--version", action="version", version=f"pedspine {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
-    p = sub.add_parser("import-osim", help="import an OpenSim 4.x model as URDF + sidecar")
+    p = sub.add_parser(
+        "import-osim",
+        help="import an OpenSim 4.x model as URDF + sidecar",
+        description="Import an OpenSim 4.x model (.osim) as NAME.urdf, NAME.sidecar.json and "
+        "an import report (NAME.import_report.json, .txt) in the output folder. Nothing is "
+        "written unless the whole import succeeds.",
+    )
     p.add_argument("model", help="the .osim file")
     p.add_argument("--out", required=True, help="output folder (created if missing)")
     p.add_argument(
         "--name",
         default=None,
-        help="base name of the output files (default: the model file's stem)",
+        help="base name of the output files, without folder (default: the model file's stem)",
     )
     p.add_argument(
         "--approximation",
@@ -39,12 +54,20 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def error_line(exc: PedspineError) -> str:
+    """The one line printed for an error: ``pedspine: error: ...``."""
+    text = " ".join(str(exc).split())
+    if isinstance(exc, OutputPathError) and exc.what in OUTPUT_OPTIONS:
+        text = f"argument {OUTPUT_OPTIONS[exc.what]}: {text}"
+    return f"pedspine: error: {text}"
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
     except PedspineError as exc:
-        print(f"pedspine: error: {exc}", file=sys.stderr)
+        print(error_line(exc), file=sys.stderr)
         return 2
 
 

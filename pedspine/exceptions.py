@@ -94,6 +94,24 @@ class SidecarError(PedspineError):
         super().__init__(f"{path}{where}: {message}" if path else f"sidecar{where}: {message}")
 
 
+class OutputPathError(PedspineError):
+    """An output folder or file name that pedspine refuses or cannot write to.
+
+    Attributes:
+        what: the output at fault, e.g. ``"output folder"``.
+        value: the offending path or name.
+        problem: what is wrong with it.
+        expected: what would be accepted.
+    """
+
+    def __init__(self, what: str, value: object, problem: str, expected: str):
+        self.what = what
+        self.value = value
+        self.problem = problem
+        self.expected = expected
+        super().__init__(f"{what} {str(value)!r} {problem}: expected {expected}")
+
+
 class ModelMismatchError(PedspineError):
     """URDF and sidecar disagree (a joint or link the sidecar names is missing)."""
 

@@ -7,9 +7,56 @@ import shutil
 import tempfile
 from pathlib import Path
 
+from .exceptions import OutputPathError
+
+_SEPARATORS = tuple(sorted({"/", "\\", os.sep, *([os.altsep] if os.altsep else [])}))
+
+
+def check_file_name(name: str, what: str = "output name") -> str:
+    """``name`` if it is a plain file name (no folder part): not empty, no path separator,
+    no ``..``, no NUL. Raises OutputPathError otherwise."""
+    expected = "a plain file name such as 'model' (the folder is given separately)"
+    if not name or not name.strip():
+        raise OutputPathError(what, name, "is empty", expected)
+    bad = [s for s in (*_SEPARATORS, "..", "\0") if s in name]
+    if bad:
+        shown = ", ".join(repr(b) for b in bad)
+        raise OutputPathError(what, name, f"contains {shown}", expected)
+    return name
+
+
+def check_output_dir(out_dir: Path, names=()) -> None:
+    """Raise OutputPathError unless ``out_dir`` is a folder, or can be created as one, into
+    which the files ``names`` can be written. Touches nothing."""
+    out_dir = Path(out_dir)
+    expected = "an existing folder or a path that can be created as one"
+    if out_dir.exists() and not out_dir.is_dir():
+        raise OutputPathError("output folder", out_dir, "is an existing file", expected)
+    existing = out_dir
+    while not existing.exists():
+        if existing.parent == existing:
+            break
+        existing = existing.parent
+    if not existing.is_dir():
+        problem = f"cannot be created because {str(existing)!r} is a file, not a folder"
+        raise OutputPathError("output folder", out_dir, problem, expected)
+    if not os.access(existing, os.W_OK | os.X_OK):
+        problem = f"cannot be written because {str(existing)!r} is not writable"
+        raise OutputPathError("output folder", out_dir, problem, expected)
+    for name in names:
+        target = out_dir / check_file_name(name, "output file name")
+        if target.exists() and not target.is_file():
+            problem = "exists and is not a regular file"
+            raise OutputPathError("output file", target, problem, "a file it can replace")
+
 
 def write_all_or_nothing(out_dir: Path, files: dict[str, str]) -> None:
-    """Write every file or, on any failure, leave ``out_dir`` exactly as it was."""
+    """Write every file or, on any failure, leave ``out_dir`` exactly as it was.
+
+    Raises:
+        OutputPathError: ``out_dir`` or a file name cannot be written (checked first).
+    """
+    check_output_dir(out_dir, files)
     created = not out_dir.exists()
     out_dir.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=".pedspine-write-", dir=out_dir))

@@ -5,13 +5,21 @@ from __future__ import annotations
 import pytest
 from synthetic_osim import synthetic_osim_text
 
-from pedspine.exceptions import OsimImportError, UnsupportedElementError
+from pedspine.exceptions import OsimImportError, OutputPathError, UnsupportedElementError
 from pedspine.osim import import_osim
 
 GOOD = synthetic_osim_text()
 
 CASES = {
     "not_xml": ("this is not XML <<<", OsimImportError, r"not an XML file", "", ""),
+    "no_bodies": (
+        '<?xml version="1.0"?><OpenSimDocument Version="40000"><Model name="empty">'
+        "<BodySet><objects /></BodySet></Model></OpenSimDocument>",
+        OsimImportError,
+        r"no bodies",
+        "Model",
+        "empty",
+    ),
     "not_opensim": (
         '<?xml version="1.0"?><robot name="r"><link name="a"/></robot>',
         OsimImportError,
@@ -86,6 +94,28 @@ def test_bad_model_gives_clear_error_and_writes_nothing(case, tmp_path):
     assert info.value.name == name, f"{case}: error names {info.value.name!r}"
     assert str(model) in str(info.value), f"{case}: the message does not name the file"
     assert sorted(p.name for p in out.iterdir()) == ["keep.txt"], f"{case}: output touched"
+
+
+@pytest.mark.parametrize("name", ["../escaped", "sub/model", "..", "a\\b", ""])
+def test_name_with_a_folder_part_is_refused_before_anything_is_written(name, tmp_path):
+    model = tmp_path / "ok.osim"
+    model.write_text(GOOD)
+    out = tmp_path / "work" / "out"
+    out.mkdir(parents=True)
+    with pytest.raises(OutputPathError, match="output name") as info:
+        import_osim(model, out, name=name)
+    assert info.value.value == name
+    assert sorted(p.name for p in tmp_path.rglob("*")) == ["ok.osim", "out", "work"]
+
+
+def test_output_folder_that_is_a_file_is_refused(tmp_path):
+    model = tmp_path / "ok.osim"
+    model.write_text(GOOD)
+    (tmp_path / "afile").write_text("keep")
+    for out in (tmp_path / "afile", tmp_path / "afile" / "sub"):
+        with pytest.raises(OutputPathError, match="is a"):
+            import_osim(model, out)
+    assert (tmp_path / "afile").read_text() == "keep"
 
 
 def test_missing_file_is_reported(tmp_path):

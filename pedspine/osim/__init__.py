@@ -6,12 +6,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..files import write_all_or_nothing
+from ..files import check_file_name, check_output_dir, write_all_or_nothing
 from ..sidecar import dumps
 from .convert import Conversion, convert, report_text
 from .reader import OsimModel, read_osim
 
 __all__ = ["ImportResult", "OsimModel", "import_osim", "read_osim"]
+
+#: The files an import writes, NAME + each suffix, in the order of ImportResult's paths.
+SUFFIXES = (".urdf", ".sidecar.json", ".import_report.json", ".import_report.txt")
 
 
 @dataclass(frozen=True)
@@ -47,19 +50,18 @@ def import_osim(
     to a temporary folder and then moved into place, so a failure leaves ``out_dir`` as it was.
 
     Raises:
+        OutputPathError: ``name`` is not a plain file name (a path separator or ``..``), or
+            ``out_dir`` is not a folder and cannot be created as one (checked first).
         OsimImportError / UnsupportedElementError: bad or unsupported input (names the element).
     """
     model_path = Path(model_path)
     out_dir = Path(out_dir)
-    stem = name or model_path.stem
+    stem = model_path.stem if name is None else check_file_name(name)
+    check_output_dir(out_dir, [f"{stem}{suffix}" for suffix in SUFFIXES])
     model = read_osim(model_path)
     conv: Conversion = convert(model, f"{stem}.urdf", approximation)
-    files = {
-        f"{stem}.urdf": conv.urdf,
-        f"{stem}.sidecar.json": dumps(conv.sidecar),
-        f"{stem}.import_report.json": dumps(conv.report),
-        f"{stem}.import_report.txt": report_text(conv.report),
-    }
+    texts = (conv.urdf, dumps(conv.sidecar), dumps(conv.report), report_text(conv.report))
+    files = {f"{stem}{suffix}": text for suffix, text in zip(SUFFIXES, texts, strict=True)}
     write_all_or_nothing(out_dir, files)
     paths = [out_dir / f for f in files]
     return ImportResult(*paths, report=conv.report)

@@ -404,6 +404,12 @@ class _Reader:
             bodies[name] = Body(name, mass, self.floats(el, "mass_center", 3, [0, 0, 0]), inertia)
             self.frames[f"/bodyset/{name}"] = (name, np.eye(4))
             self.collect_offset_frames(el.find("components"), f"/bodyset/{name}")
+        if not bodies:
+            self.fail(
+                "the model has no bodies (its <BodySet> is empty or missing): expected at "
+                "least one <Body> in <BodySet><objects>",
+                model,
+            )
         return bodies
 
     def read_coordinates(self, el: ET.Element, joint: str, kinds: list[str]) -> list[Coordinate]:
