@@ -17,14 +17,35 @@ INSTALL_HINT = (
 )
 
 
+_log_file_disabled = False
+
+
 def import_opensim():
-    """The ``opensim`` module, with an install hint when it is missing."""
+    """The ``opensim`` module, with an install hint when it is missing, quiet (errors only)
+    and without its log file (see :func:`disable_log_file`)."""
     try:
         import opensim
     except ImportError as exc:
         raise ImportError(INSTALL_HINT) from exc
+    disable_log_file(opensim)
     opensim.Logger.setLevelString("error")
     return opensim
+
+
+def disable_log_file(opensim) -> None:
+    """Stop OpenSim writing ``opensim.log`` (once per process).
+
+    OpenSim 4.6 writes nothing on import; it creates ``opensim.log`` on its first log message,
+    in whatever the working directory is then, and while it loads a model that is the model's
+    folder (it changes into it to resolve relative paths). Removing the file sink before any
+    message is written turns that automatic file off; messages still reach the console.
+    Done only once, so that a file sink the caller adds later (``opensim.Logger.addFileSink``)
+    is kept.
+    """
+    global _log_file_disabled
+    if not _log_file_disabled:
+        opensim.Logger.removeFileSink()
+        _log_file_disabled = True
 
 
 class OpenSimPeer:

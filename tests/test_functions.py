@@ -9,6 +9,7 @@ from conftest import requires_opensim
 
 from pedspine import functions as fn
 from pedspine.exceptions import InvalidValueError
+from pedspine.opensim_peer import import_opensim
 
 VALUE_TOL = 1e-12
 FD_STEP = 1e-6
@@ -29,7 +30,7 @@ def samples(x):
 @pytest.mark.parametrize("n_knots", [2, 3, 4, 5, 9, 17])
 @pytest.mark.parametrize("kind", ["SimmSpline", "PiecewiseLinearFunction"])
 def test_knot_functions_match_opensim(kind, n_knots):
-    import opensim as osim
+    osim = import_opensim()
 
     rng = np.random.default_rng(n_knots)
     x, y = random_knots(rng, n_knots)
@@ -49,7 +50,7 @@ def test_knot_functions_match_opensim(kind, n_knots):
 @requires_opensim
 @pytest.mark.opensim
 def test_polynomial_matches_opensim():
-    import opensim as osim
+    osim = import_opensim()
 
     coefficients = (0.3, -1.2, 0.7, 2.0)
     theirs = osim.PolynomialFunction(osim.Vector(list(coefficients)))

@@ -12,6 +12,7 @@ from pedspine.muscle_capacity import (
     MuscleCapacity,
     de_groote_active_force_length,
 )
+from pedspine.opensim_peer import import_opensim
 
 CAPACITY_TOL_N = 1e-8
 
@@ -76,7 +77,7 @@ def test_capacity_matches_opensim(name, tmp_path):
 @requires_opensim
 @pytest.mark.opensim
 def test_de_groote_curve_matches_opensim():
-    import opensim
+    opensim = import_opensim()
 
     muscle = opensim.DeGrooteFregly2016Muscle()
     x = np.linspace(0.2, 2.0, 37)
@@ -120,7 +121,7 @@ def test_capacity_is_finite_for_slack_paths(model_name):
 @pytest.mark.opensim
 @pytest.mark.parametrize("params", [None, (0.5, 0.75, 1.7, 0.7, 0.05)])
 def test_millard_curve_matches_opensim(params):
-    import opensim
+    opensim = import_opensim()
 
     curve = opensim.ActiveForceLengthCurve()
     if params is not None:
