@@ -19,16 +19,39 @@ from .exceptions import (
     UnknownNameError,
     UnsupportedElementError,
 )
+from .frame import Frame
 from .model import Model
+from .muscles.capacity import MuscleCapacity
+from .muscles.geometry import MuscleGeometry
+from .statics.inverse_dynamics import inverse_dynamics
+from .statics.loads import HeldMass, PointForce, PureMoment
+from .statics.reserves import CoordinateReserves, PointActuator
+from .statics.result import StaticOptimizationResult
+from .statics.spinal_loads import IntervertebralLoad, SpinalLoads, intervertebral_loads
+from .statics.static_optimization import StaticOptimization
 
 __all__ = [
+    "CoordinateReserves",
+    "Frame",
+    "HeldMass",
+    "IntervertebralLoad",
     "InvalidValueError",
     "Model",
     "ModelMismatchError",
+    "MuscleCapacity",
+    "MuscleGeometry",
     "OsimImportError",
     "PedspineError",
+    "PointActuator",
+    "PointForce",
+    "PureMoment",
     "SidecarError",
+    "SpinalLoads",
+    "StaticOptimization",
+    "StaticOptimizationResult",
     "UnknownNameError",
     "UnsupportedElementError",
     "__version__",
+    "intervertebral_loads",
+    "inverse_dynamics",
 ]

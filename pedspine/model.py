@@ -26,6 +26,13 @@ from .exceptions import InvalidValueError, ModelMismatchError, UnknownNameError
 RANGE_TOLERANCE_SI = 1e-9
 
 
+def pin_model_of(urdf_xml: str, sidecar: sc.Sidecar):
+    """Pinocchio model of a URDF text (mimic joints on) with the sidecar's gravity."""
+    pin_model = pin.buildModelFromXML(urdf_xml, mimic=True)
+    pin_model.gravity.linear = np.asarray(sidecar.gravity_m_per_s2, dtype=float)
+    return pin_model
+
+
 @dataclass
 class Model:
     """Pinocchio model + sidecar of one musculoskeletal model.
@@ -112,9 +119,21 @@ class Model:
         urdf_path = Path(urdf_path) if urdf_path is not None else sidecar_path.with_name(side.urdf)
         if not urdf_path.is_file():
             raise ModelMismatchError(f"URDF {urdf_path} named by {sidecar_path} does not exist")
-        pin_model = pin.buildModelFromUrdf(str(urdf_path), mimic=True)
-        pin_model.gravity.linear = np.asarray(side.gravity_m_per_s2, dtype=float)
-        return cls(pin_model, side, urdf_path, sidecar_path)
+        model = cls(pin_model_of(urdf_path.read_text(), side), side, urdf_path, sidecar_path)
+        return model
+
+    def __getstate__(self) -> dict:
+        """Pickled as its URDF text and sidecar: Pinocchio's own serialisation of models with
+        mimic joints does not survive a round trip (pin 4.1: forward kinematics crashes)."""
+        state = self.__dict__.copy()
+        state.pop("kinematic_layout", None)
+        state["pin_model"] = self.urdf_path.read_text()
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        state = dict(state)
+        state["pin_model"] = pin_model_of(state["pin_model"], state["sidecar"])
+        self.__dict__.update(state)
 
     @classmethod
     def shipped(cls, name: str) -> Model:

@@ -189,7 +189,7 @@ def crossed_levels(model_name: str) -> dict[str, tuple[int, ...]]:
     import pinocchio as pin
 
     from pedspine.model import Model
-    from pedspine.muscle_paths import path_points_in_ground
+    from pedspine.muscles.paths import path_points_in_ground
 
     model = Model.shipped(model_name)
     q = model.pose()
