@@ -21,6 +21,7 @@ import numpy as np
 import pinocchio as pin
 
 from .model import Model
+from .spatial import cross
 
 
 @dataclass(frozen=True)
@@ -130,7 +131,7 @@ class Frame:
         bodies = np.array([frames[f].homogeneous for f in self.layout.body_frame_ids.tolist()])
         self.body_rotations = bodies[:, :3, :3]
         self.body_origins = bodies[:, :3, 3]
-        self.jacobian_extended = np.array(self.data.J)
+        self.jacobian_extended = np.array(self.data.J).reshape(6, -1)  # (6, 1) comes as (6,)
         self.coordinate_values_si = model.coordinate_vector(self.q)
 
     @property
@@ -156,7 +157,8 @@ class Frame:
         or m per m): ``v_point = J @ coordinate speeds``."""
         jac = self.jacobian_extended
         # v_p = v_O + w x p: linear column + angular column x p, on the columns moving the body
-        lin = jac[None, :3, :] + np.cross(jac[None, 3:, :], points_in_ground_m[:, :, None], axis=1)
+        shift = cross(jac[3:].T[None, :, :], points_in_ground_m[:, None, :])  # (k, n_ext, 3)
+        lin = jac[None, :3, :] + shift.transpose(0, 2, 1)
         lin = lin * self.layout.moves_body[body_indices][:, None, :]
         return lin @ self.layout.column_to_coordinate
 

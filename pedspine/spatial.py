@@ -11,6 +11,14 @@ import math
 import numpy as np
 
 
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a x b`` along the last axis of broadcastable (..., 3) arrays; the same as ``np.cross``
+    without its axis handling, which costs ~10 us per call on the hot path."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def rotation_about_axis(axis: np.ndarray, angle_rad: float) -> np.ndarray:
     """3x3 rotation by ``angle_rad`` about the unit ``axis`` (Rodrigues)."""
     x, y, z = np.asarray(axis, dtype=float) / np.linalg.norm(axis)

@@ -66,7 +66,7 @@ def time_pedspine(model, poses, physiology: bool, backend: str, repeat: int, war
             results.append(so.solve(q, warm_start=warm))
             timings["total"].append(time.perf_counter() - t0)
             for k, v in so.last_timings_s.items():
-                timings[k].append(v)
+                timings.setdefault(k, []).append(v)
     return results, {k: 1e3 * statistics.median(v) for k, v in timings.items()}
 
 

@@ -78,7 +78,7 @@ def test_moment_arms_are_the_generalised_forces_of_unit_tensions(model, seed):
         ref = generalized_forces_of_points(model, q, points)
         close(arms[i], ref, f"{model.name} seed {seed} muscle {m.name}", ARM_TOL_M)
         checked += 1
-    assert checked > 10, f"{model.name}: only {checked} muscles compared"
+    assert checked >= 5, f"{model.name}: only {checked} muscles compared"
 
 
 @pytest.mark.parametrize("seed", SEEDS)

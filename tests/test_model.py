@@ -66,7 +66,7 @@ def test_non_finite_values_are_rejected(gait, value):
 
 def test_out_of_range_is_an_error_unless_clamped(gait):
     hi = gait.coordinates["knee_angle_r"].range_si[1]
-    with pytest.raises(InvalidValueError, match="within its range"):
+    with pytest.raises(InvalidValueError, match="a value within"):
         gait.configuration({"knee_angle_r": hi + 0.5})
     q = gait.configuration({"knee_angle_r": hi + 0.5}, clamp=True)
     assert gait.coordinate_values(q)["knee_angle_r"] == pytest.approx(hi)

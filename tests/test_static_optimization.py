@@ -63,9 +63,12 @@ def kkt_violation(problem, x) -> float:
 def test_solution_balances_and_is_optimal(gait, gait_so, pose):
     q = gait.pose(POSES_DEG[pose])
     loads = [HeldMass("pelvis", (0.1, 0.2, 0.0), 5.0)] if pose == 2 else []
-    problem, _ = gait_so.build(q, loads)
+    problem, *_ = gait_so.build(q, loads)
     result = gait_so.solve(q, loads)
-    assert result.check() == [], f"gait2354 pose {POSES_DEG[pose]}: {result.check()}"
+    # solver correctness only: these poses lift the feet off balance, so reserves hold the pelvis
+    # (flagged by check(); the warnings have their own tests in test_statics_api)
+    problems = result.check(reserve_share=None)
+    assert problems == [], f"gait2354 pose {POSES_DEG[pose]}: {problems}"
     x = np.concatenate(
         [result.activations, result.reserve_torques, (result.point_actuator_forces_N / 1e4).ravel()]
     )
@@ -115,7 +118,7 @@ def test_dual_method_matches_proxqp_on_the_cyclist(pose):
     out = {}
     for b in ("dual", "sparse"):
         so = StaticOptimization(model, point_actuators=FLOOR, backend=b)
-        problem, _ = so.build(q)
+        problem, *_ = so.build(q)
         out[b] = (so.solve(q), problem)
     dual, problem = out["dual"]
     ref, _ = out["sparse"]
@@ -144,7 +147,9 @@ def test_cyclist_solves(physiology):
     model = Model.shipped("cyclistFullBodyMuscle")
     so = StaticOptimization(model, point_actuators=FLOOR, use_muscle_physiology=physiology)
     result = so.solve(model.pose(hip_flexion_r=10, L3_L4_FE=-5))
-    assert result.check() == [], f"cyclist, physiology={physiology}: {result.check()}"
+    # the cyclist's unlocked ribs keep ~1.2 N·m reserves against intercostal moments (flagged)
+    problems = result.check(reserve_share=None)
+    assert problems == [], f"cyclist, physiology={physiology}: {problems}"
     assert len(result.activations) == 520 and result.backend == "dual"
 
 
@@ -266,8 +271,8 @@ def test_dual_warm_start_from_the_active_set():
 
     model = Model.shipped("cyclistFullBodyMuscle")
     so = StaticOptimization(model, point_actuators=FLOOR, use_muscle_physiology=False)
-    before, _ = so.build(model.pose(hip_flexion_r=20, hip_flexion_l=20))
-    after, _ = so.build(model.pose(hip_adduction_r=5, hip_rotation_l=-10))
+    before, *_ = so.build(model.pose(hip_flexion_r=20, hip_flexion_l=20))
+    after, *_ = so.build(model.pose(hip_adduction_r=5, hip_rotation_l=-10))
     previous = solve_dual_newton(before)
     cold, warm = solve_dual_newton(after), solve_dual_newton(after, previous.x)
     assert cold.status == warm.status == "solved"

@@ -155,7 +155,7 @@ def test_docstring_names_every_backend_option():
 
 
 def test_range_check_is_one_check_in_the_users_units(adult):
-    lo, hi = adult.coordinates["L3_L4_FE"].range_si
+    _, hi = adult.coordinates["L3_L4_FE"].range_si
     inside, outside = hi + 0.5e-9, hi + 2e-9  # RANGE_TOLERANCE_SI = 1e-9 rad
     a = adult.configuration({"L3_L4_FE": inside})
     b = adult.pose(L3_L4_FE=np.degrees(inside))

@@ -28,6 +28,7 @@ import scipy.sparse as sp
 
 from ..frame import Frame
 from ..model import Model
+from ..spatial import cross
 
 
 @dataclass(frozen=True)
@@ -189,6 +190,11 @@ class MuscleGeometry:
         return self._paths.muscle_of
 
     @property
+    def bodies(self) -> tuple[str, ...]:
+        """Body names in the order of :attr:`point_body_index` (the ground link last)."""
+        return tuple(self.model.kinematic_layout.body_index)
+
+    @property
     def point_body_index(self) -> np.ndarray:
         """(n_points,) index of the body each path point is fixed to, in the frame's body
         arrays (``model.kinematic_layout.body_index``)."""
@@ -248,7 +254,7 @@ class MuscleGeometry:
 
     def _moment_arms(self, frame: Frame, points, c, active, dloc) -> sp.csr_matrix:
         # spatial force of each (muscle, body) pair about the ground origin
-        w = self._point_to_pair @ np.hstack([c, np.cross(points, c)])
+        w = self._point_to_pair @ np.hstack([c, cross(points, c)])
         terms = np.einsum(
             "ij,ji->i",
             np.take(w, self._sum_pair, axis=0),

@@ -20,6 +20,7 @@ import pinocchio as pin
 
 from ..frame import Frame
 from ..model import Model
+from ..spatial import cross
 from .loads import Load, as_wrenches
 
 
@@ -63,14 +64,11 @@ def joint_forces_of_loads(frame: Frame, loads: Iterable[Load]) -> list:
 def joint_wrenches_in_ground(frame: Frame, joints: Sequence[int]) -> np.ndarray:
     """(len(joints), 6) wrenches ``Data.f`` of the last RNEA pass on the frame's data, turned
     from the joints' local frames to ground axes about the ground origin."""
-    out = np.empty((len(joints), 6))
-    for k, j in enumerate(joints):
-        f = frame.data.f[j]
-        t = frame.joint_placements[j]
-        force = t[:3, :3] @ f.linear
-        out[k, :3] = force
-        out[k, 3:] = t[:3, :3] @ f.angular + np.cross(t[:3, 3], force)
-    return out
+    local = np.array([frame.data.f[j].vector for j in joints]).reshape(-1, 6)
+    t = frame.joint_placements[list(joints)].reshape(-1, 4, 4)
+    force = np.einsum("kij,kj->ki", t[:, :3, :3], local[:, :3])
+    moment = np.einsum("kij,kj->ki", t[:, :3, :3], local[:, 3:]) + cross(t[:, :3, 3], force)
+    return np.hstack([force, moment])
 
 
 def generalized_forces(

@@ -70,7 +70,9 @@ def _status(info) -> str:
 
 
 class QPSolver:
-    """A reusable ProxQP solver for a sequence of problems of the same size and pattern."""
+    """Solves a sequence of problems with fixed settings and backend: the dual method (the
+    default above 50 variables) warm-starts from the previous solution's active set; ProxQP
+    builds its QP object anew for each problem and warm-starts from the previous solution."""
 
     def __init__(
         self, backend: str = "auto", *, eps_abs: float = EPS_ABS, max_iter: int = MAX_ITER

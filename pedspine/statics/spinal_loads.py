@@ -38,6 +38,7 @@ from ..exceptions import InvalidValueError, UnknownNameError
 from ..frame import Frame
 from ..model import Model
 from ..muscles.geometry import MuscleGeometry, MuscleGeometryState
+from ..spatial import cross
 from .inverse_dynamics import generalized_forces
 from .loads import Load
 
@@ -173,15 +174,15 @@ class SpinalColumn:
         """
         tension = np.asarray(muscle_forces_N, dtype=float)[self._point_muscle]
         force = state.point_force_per_tension * tension[:, None]
-        applied = self._above_point @ np.hstack([force, np.cross(state.points_in_ground_m, force)])
+        applied = self._above_point @ np.hstack([force, cross(state.points_in_ground_m, force)])
         if supports is not None and len(supports[0]):
             bodies, points, f = supports
-            applied += self._above_body[:, bodies] @ np.hstack([f, np.cross(points, f)])
+            applied += self._above_body[:, bodies] @ np.hstack([f, cross(points, f)])
         wrench = joint_wrenches - applied
         disc = frame.joint_placements[self._disc_parent] @ self._disc_offset
         rot, origin = disc[:, :3, :3], disc[:, :3, 3]
         f_disc = np.einsum("lji,lj->li", rot, wrench[:, :3])
-        m_disc = np.einsum("lji,lj->li", rot, wrench[:, 3:] - np.cross(origin, wrench[:, :3]))
+        m_disc = np.einsum("lji,lj->li", rot, wrench[:, 3:] - cross(origin, wrench[:, :3]))
         levels = tuple(
             IntervertebralLoad(*row, f[1], f[0], f[2], m[0], m[1], m[2])
             for row, f, m in zip(self._rows, f_disc.tolist(), m_disc.tolist(), strict=True)

@@ -128,18 +128,24 @@ class StaticOptimization:
         """The kinematics of one frame, on this solver's Pinocchio data."""
         return Frame(self.model, q, velocity=velocity, acceleration=acceleration, data=self._data)
 
-    def point_jacobians(self, frame: Frame) -> np.ndarray:
-        """(n_point_actuators, 3, n_coordinates) Jacobians of the actuator points, ground axes."""
+    def point_jacobians(self, frame: Frame | np.ndarray) -> np.ndarray:
+        """(n_point_actuators, 3, n_coordinates) Jacobians of the actuator points, ground axes,
+        at a frame (or a configuration q)."""
+        if not isinstance(frame, Frame):
+            frame = self.frame(frame)
         if not self.point_actuators:
             return np.zeros((0, 3, self.model.n_coordinates))
         points = frame.points_in_ground(self._point_body, self._point_location)
         return frame.point_jacobians(self._point_body, points)
 
     def build(
-        self, frame: Frame, loads: Sequence[Load] = ()
+        self, frame: Frame | np.ndarray, loads: Sequence[Load] = ()
     ) -> tuple[StaticOptimizationProblem, np.ndarray, MuscleGeometryState, np.ndarray]:
-        """The QP of one frame, the muscle capacities (N) it used, the muscle geometry and the
-        RNEA wrenches of the spinal levels."""
+        """The QP of one frame (or configuration q), the muscle capacities (N) it used, the
+        muscle geometry and the RNEA wrenches of the spinal levels."""
+        if not isinstance(frame, Frame):
+            frame = self.frame(frame)
+        loads = check_loads(self.model, loads)
         t0 = time.perf_counter()
         geometry = self.geometry.at(frame)
         capacity = self.capacity.capacity_N(geometry.lengths_m)
