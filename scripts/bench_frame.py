@@ -1,7 +1,7 @@
 """Benchmark: static optimisation + spinal loads per pose on the frame state, old -> new.
 
-On ``adult_male`` and the cyclist model (shipped), floor point actuators under heel and toe,
-the poses of ``bench_statics``, warm-started along the sequence. Prints the median per pose of
+On ``adult_male`` and the cyclist model (shipped), the floor point actuators and the poses of
+``bench_statics`` (as the old figures were measured), warm-started along the sequence. Prints the median per pose of
 static optimisation + spinal loads and of the spinal loads alone, for:
 
 * single-threaded BLAS (``OMP_NUM_THREADS=OPENBLAS_NUM_THREADS=1`` in a child process) and the
@@ -37,19 +37,14 @@ TARGET_TOTAL_MS, TARGET_SPINAL_MS, THREAD_SLACK = 3.0, 0.5, 1.2
 def measure(repeat: int) -> dict:
     """Median ms per pose, in this process: {model: (total, spinal loads, QP)}."""
     sys.path.insert(0, str(REPO / "scripts"))
-    from bench_statics import bench_poses
+    from bench_statics import bench_poses, floor_actuators
 
-    from pedspine import Model, PointActuator, StaticOptimization
+    from pedspine import Model, StaticOptimization
 
     out = {}
     for name in MODELS:
         model = Model.shipped(name)
-        floor = [
-            PointActuator(f"{w}_{s}", f"calcn_{s}", p)
-            for s in "rl"
-            for w, p in (("heel", (0.0, -0.02, 0.0)), ("toe", (0.18, -0.02, 0.0)))
-        ]
-        so = StaticOptimization(model, point_actuators=floor)
+        so = StaticOptimization(model, point_actuators=floor_actuators())
         poses = bench_poses(model)
         total, spinal, qp = [], [], []
         for _ in range(repeat):

@@ -172,3 +172,35 @@ def test_unknown_body_suggests_close_names(adult):
     message = str(err.value)
     assert "bodies known" in message and "bodys" not in message, message
     assert err.value.suggestions and "did you mean" in message, message
+
+
+def test_a_coupling_chain_in_a_sidecar_is_refused(tmp_path):
+    """A coupled coordinate whose independent coordinate is itself coupled: the importer
+    resolves chains (joint_chains.independent_of); a sidecar holding one is refused."""
+    import json
+    import shutil
+
+    from pedspine import SidecarError
+    from pedspine.data import model_files
+
+    urdf, sidecar = model_files("Christophy2012_lumbar_skeleton")
+    doc = json.loads(sidecar.read_text())
+    coupled = [c for c in doc["coordinates"] if c.get("coupling")]
+    coupled[1]["coupling"]["independent"] = coupled[0]["name"]  # a chain of two
+    shutil.copy(urdf, tmp_path / urdf.name)
+    path = tmp_path / sidecar.name
+    path.write_text(json.dumps(doc))
+    with pytest.raises(SidecarError, match="itself coupled"):
+        Model.load(path)
+
+
+def test_importer_resolves_coupling_chains():
+    from pedspine.functions import Linear
+    from pedspine.osim.joint_chains import independent_of
+    from pedspine.osim.reader import Coupler
+
+    couplers = {
+        "b": Coupler("cb", "b", "a", Linear(2.0, 1.0)),  # b = 2 a + 1
+        "c": Coupler("cc", "c", "b", Linear(3.0, -1.0)),  # c = 3 b - 1 = 6 a + 2
+    }
+    assert independent_of("c", couplers) == ("a", 6.0, 2.0)
