@@ -1,8 +1,8 @@
 """Benchmark: static optimisation + spinal loads per pose on the frame state, old -> new.
 
 On ``adult_male`` and the cyclist model (shipped), the floor point actuators and the poses of
-``bench_statics`` (as the old figures were measured), warm-started along the sequence. Prints the median per pose of
-static optimisation + spinal loads and of the spinal loads alone, for:
+``bench_statics`` (as the old figures were measured), warm-started along the sequence. Prints
+the median per pose of static optimisation + spinal loads and of the spinal loads alone, for:
 
 * single-threaded BLAS (``OMP_NUM_THREADS=OPENBLAS_NUM_THREADS=1`` in a child process) and the
   default threads, each with the other core idle and with it busy (a spinning process);
