@@ -45,3 +45,9 @@ def test_bench_statics_on_gait2354(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "gait2354 agreement: max |da|" in out and "faster" in out
     assert csv_path.read_text().startswith("model,")
+
+
+def test_bench_frame_measures_both_models():
+    figures = load_script("bench_frame").measure(1)
+    for name, (total_ms, spinal_ms, qp_ms) in figures.items():
+        assert 0 < spinal_ms < total_ms and 0 < qp_ms < total_ms, (name, figures[name])
