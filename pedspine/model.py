@@ -44,14 +44,17 @@ class Model:
     Attributes:
         pin_model: the Pinocchio model (mimic joints on, gravity from the sidecar).
         sidecar: the typed sidecar records.
-        urdf_path, sidecar_path: the files it was loaded from.
+        urdf_path, sidecar_path: the files it was loaded from (``None`` for a model made in
+            memory, :meth:`from_documents`).
+        urdf_text: the URDF text of a model made in memory (``None`` when loaded from files).
         coordinates: every coordinate's record by name (independent, coupled and locked).
     """
 
     pin_model: object
     sidecar: sc.Sidecar
-    urdf_path: Path
-    sidecar_path: Path
+    urdf_path: Path | None
+    sidecar_path: Path | None
+    urdf_text: str | None = field(default=None, repr=False)
     coordinates: dict[str, sc.CoordinateSpec] = field(init=False)
 
     def __post_init__(self) -> None:
@@ -112,10 +115,20 @@ class Model:
 
     # -- loading ----------------------------------------------------------------------------
     @classmethod
-    def load(cls, sidecar_path: str | Path, urdf_path: str | Path | None = None) -> Model:
-        """Load a model from its sidecar (the URDF named in it is read from beside it)."""
+    def load(
+        cls,
+        sidecar_path: str | Path,
+        urdf_path: str | Path | None = None,
+        *,
+        check_schema: bool = True,
+    ) -> Model:
+        """Load a model from its sidecar (the URDF named in it is read from beside it).
+
+        ``check_schema=False`` skips the sidecar's JSON Schema check (about a second on a
+        full-body model), for files pedspine wrote itself.
+        """
         sidecar_path = Path(sidecar_path)
-        side = sc.load(sidecar_path)
+        side = sc.load(sidecar_path, check_schema=check_schema)
         urdf_path = Path(urdf_path) if urdf_path is not None else sidecar_path.with_name(side.urdf)
         if not urdf_path.is_file():
             raise ModelMismatchError(f"URDF {urdf_path} named by {sidecar_path} does not exist")
@@ -127,7 +140,7 @@ class Model:
         mimic joints does not survive a round trip (pin 4.1: forward kinematics crashes)."""
         state = self.__dict__.copy()
         state.pop("kinematic_layout", None)
-        state["pin_model"] = self.urdf_path.read_text()
+        state["pin_model"] = self.urdf_text or self.urdf_path.read_text()
         return state
 
     def __setstate__(self, state: dict) -> None:
@@ -136,12 +149,19 @@ class Model:
         self.__dict__.update(state)
 
     @classmethod
+    def from_documents(cls, urdf_text: str, sidecar_doc: dict, *, check_schema: bool = True):
+        """A model made in memory from a URDF text and a sidecar document (no files)."""
+        side = sc.from_dict(sidecar_doc, "<in memory>", check_schema=check_schema)
+        return cls(pin_model_of(urdf_text, side), side, None, None, urdf_text)
+
+    @classmethod
     def shipped(cls, name: str) -> Model:
-        """Load a model shipped in pedspine's ``urdf/`` folder by name."""
+        """Load a model shipped in pedspine's ``urdf/`` folder by name (the shipped sidecars'
+        schema is checked by the test suite, not on every load)."""
         from .data import model_files
 
         urdf, side = model_files(name)
-        return cls.load(side, urdf)
+        return cls.load(side, urdf, check_schema=False)
 
     @functools.cached_property
     def kinematic_layout(self):

@@ -176,9 +176,12 @@ def _point(rec: dict[str, Any]) -> PathPointSpec:
     )
 
 
-def from_dict(doc: dict[str, Any], path: str = "") -> Sidecar:
-    """Typed records of a sidecar document (validated first)."""
-    validate(doc, path)
+def from_dict(doc: dict[str, Any], path: str = "", *, check_schema: bool = True) -> Sidecar:
+    """Typed records of a sidecar document, validated against the JSON Schema first unless
+    ``check_schema`` is false (documents pedspine made itself: the schema check costs about a
+    second on a full-body model; names and references are checked either way)."""
+    if check_schema:
+        validate(doc, path)
     coords = []
     names = set()
     for i, c in enumerate(doc["coordinates"]):
@@ -286,8 +289,8 @@ def from_dict(doc: dict[str, Any], path: str = "") -> Sidecar:
     )
 
 
-def load(path: str | Path) -> Sidecar:
-    """Read and validate a sidecar file."""
+def load(path: str | Path, *, check_schema: bool = True) -> Sidecar:
+    """Read and validate a sidecar file (``check_schema``: see :func:`from_dict`)."""
     path = Path(path)
     try:
         doc = json.loads(path.read_text())
@@ -295,7 +298,7 @@ def load(path: str | Path) -> Sidecar:
         raise SidecarError(f"cannot read: {exc.strerror}", path=str(path)) from exc
     except json.JSONDecodeError as exc:
         raise SidecarError(f"not JSON: {exc}", path=str(path)) from exc
-    return from_dict(doc, str(path))
+    return from_dict(doc, str(path), check_schema=check_schema)
 
 
 def dumps(doc: dict[str, Any]) -> str:

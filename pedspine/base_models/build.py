@@ -25,9 +25,7 @@ from __future__ import annotations
 import copy
 import itertools
 import math
-import tempfile
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -74,10 +72,12 @@ class BaseModelBuild:
 
     def files(self) -> dict[str, str]:
         """File name -> text of everything the build writes."""
+        from ..osim.writer import osim_text_of
         from .report import report_text
 
         return {
             f"{self.name}.urdf": self.conversion.urdf,
+            f"{self.name}.osim": osim_text_of(self.model, self.conversion),
             f"{self.name}.sidecar.json": dumps(self.conversion.sidecar),
             f"{self.name}.build_report.json": dumps(self.report),
             f"{self.name}.build_report.txt": report_text(self.report),
@@ -85,17 +85,14 @@ class BaseModelBuild:
 
 
 def loaded(model: OsimModel) -> tuple[Model, Conversion]:
-    """Convert ``model`` and load it in Pinocchio (through a temporary folder)."""
+    """Convert ``model`` and load it in Pinocchio (in memory; the converter's own sidecar is
+    not schema-checked again)."""
     conv = convert(model, f"{model.name}.urdf")
-    with tempfile.TemporaryDirectory(prefix="pedspine-build-") as tmp:
-        urdf = Path(tmp) / f"{model.name}.urdf"
-        side = Path(tmp) / f"{model.name}.sidecar.json"
-        urdf.write_text(conv.urdf, encoding="utf-8")
-        side.write_text(dumps(conv.sidecar), encoding="utf-8")
-        return Model.load(side, urdf), conv
+    return Model.from_documents(conv.urdf, conv.sidecar, check_schema=False), conv
 
 
-def _muscle_lengths(model: Model) -> dict[str, float]:
+def muscle_lengths_m(model: Model) -> dict[str, float]:
+    """Muscle -> path length (m) in the neutral pose."""
     state = MuscleGeometry(model).at(model.pose(), with_moment_arms=False)
     return {m.name: float(v) for m, v in zip(model.sidecar.muscles, state.lengths_m, strict=True)}
 
@@ -116,7 +113,7 @@ def _leg_bodies(segment: str) -> list[str]:
     return [b for s in "rl" for b in bodies_of(segment, s)]
 
 
-def _set_vertex_and_floor(
+def set_vertex_and_floor(
     model: OsimModel, measured: Model, stature_m: float, sex: str, changes: list[Change]
 ) -> OsimModel:
     """Add the ``vertex`` marker and lower the pelvis so the floor is at ground height."""
@@ -166,7 +163,7 @@ def build_male(trunk: OsimModel, legs: OsimModel, name: str = "adult_male") -> B
     changes += locked
     m0, _ = loaded(merged)
     st0 = standing(m0)
-    lengths0 = _muscle_lengths(m0)
+    lengths0 = muscle_lengths_m(m0)
 
     f_len = {k: length_fraction(row, sex) for k, (row, _) in LEG_SEGMENTS.items()}
     f_head = length_fraction(HEAD_ROW, sex)
@@ -210,7 +207,7 @@ def build_male(trunk: OsimModel, legs: OsimModel, name: str = "adult_male") -> B
         )
     scaled = scale_bodies(merged, factors, masses, inertia_rule="mass")
     m1, _ = loaded(scaled)
-    lengths1 = _muscle_lengths(m1)
+    lengths1 = muscle_lengths_m(m1)
     trunk_paths = {m.name: m.path for m in trunk.muscles}
     ratios = {}
     final = scaled
@@ -237,8 +234,8 @@ def build_male(trunk: OsimModel, legs: OsimModel, name: str = "adult_male") -> B
                 raise BuildError(
                     name, f"tendon slack length of {m.name}", m.tendon_slack_length_m, 0.0, math.inf
                 )
-    final = _set_vertex_and_floor(final, m1, stature, sex, changes)
-    return _finish(name, final, subject, changes)
+    final = set_vertex_and_floor(final, m1, stature, sex, changes)
+    return finish_build(name, final, subject, changes)
 
 
 def build_female(male: BaseModelBuild, name: str = "adult_female") -> BaseModelBuild:
@@ -260,7 +257,14 @@ def build_female(male: BaseModelBuild, name: str = "adult_female") -> BaseModelB
     return derive_female(male, name)
 
 
-def _finish(name: str, model: OsimModel, subject: Subject, changes: list[Change]) -> BaseModelBuild:
+def finish_build(
+    name: str, model: OsimModel, subject: Subject, changes: list[Change]
+) -> BaseModelBuild:
+    """Convert, check (stature, floor, mass against ``subject``) and report a built model.
+
+    Raises:
+        BuildError: a figure is off.
+    """
     loaded_model, conv = loaded(model)
     st = standing(loaded_model)
     _check(name, "stature (m)", st.stature_m or float("nan"), subject.stature_m, STATURE_TOL_M)
@@ -285,6 +289,9 @@ __all__ = [
     "BaseModelBuild",
     "build_female",
     "build_male",
+    "finish_build",
     "loaded",
+    "muscle_lengths_m",
     "reference_ratio",
+    "set_vertex_and_floor",
 ]

@@ -9,11 +9,11 @@ from ..anthropometry import REFERENCE_SUBJECT
 from ..osim.scale import scale_bodies, scale_muscle_lengths
 from .build import (
     BaseModelBuild,
-    _finish,
-    _muscle_lengths,
-    _set_vertex_and_floor,
+    finish_build,
     loaded,
+    muscle_lengths_m,
     reference_ratio,
+    set_vertex_and_floor,
 )
 from .measure import standing
 from .merge import Change
@@ -104,10 +104,10 @@ def derive_female(male: BaseModelBuild, name: str = "adult_female") -> BaseModel
     )
     scaled = scale_bodies(src, factors, masses, inertia_rule="mass_length2")
     m_female, _ = loaded(scaled)
-    l_male, l_female = _muscle_lengths(m_male), _muscle_lengths(m_female)
+    l_male, l_female = muscle_lengths_m(m_male), muscle_lengths_m(m_female)
     scaled = scale_muscle_lengths(scaled, {n: l_female[n] / l_male[n] for n in l_male})
-    scaled = _set_vertex_and_floor(scaled, m_female, stature, "female", changes)
-    build = _finish(name, scaled, subject, changes)
+    scaled = set_vertex_and_floor(scaled, m_female, stature, "female", changes)
+    build = finish_build(name, scaled, subject, changes)
     build.report["female_length_factors"] = {
         "trunk_and_thigh": trunk_factor,
         "trunk_and_thigh_de_leva": trunk_thigh_deleva,

@@ -17,7 +17,7 @@ import numpy as np
 
 from .. import functions as fn
 from .. import spatial
-from ..exceptions import OsimImportError, UnsupportedElementError
+from ..exceptions import InvalidValueError, OsimImportError, UnsupportedElementError
 
 GROUND = "ground"
 
@@ -758,6 +758,14 @@ class _Reader:
             point.moving_functions = tuple(funcs)  # type: ignore
             point.transform_body_to_frame = t
         return point
+
+
+def standard_joint_axes(joint_type: str):
+    """(translations, rotations, coordinate kinds) of a standard OpenSim joint type (``PinJoint``,
+    ``BallJoint``, ...) as the reader builds them: its own axes, in application order."""
+    if joint_type == "CustomJoint":
+        raise InvalidValueError("joint_type", joint_type, "a standard joint type (not CustomJoint)")
+    return _Reader(Path("<standard joint>")).joint_axes(ET.Element(joint_type))
 
 
 def read_osim(path: str | Path) -> OsimModel:

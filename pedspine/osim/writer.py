@@ -41,7 +41,6 @@ reproduce the rotation to rounding error (a few 1e-16).
 from __future__ import annotations
 
 import copy
-import xml.etree.ElementTree as ET
 from pathlib import Path
 from xml.sax.saxutils import escape, quoteattr
 
@@ -52,7 +51,15 @@ from .. import functions as fn
 from ..exceptions import InvalidValueError
 from .convert import Conversion
 from .joint_chains import APPROXIMATIONS, Approximation, joint_steps
-from .reader import GROUND, MILLARD_ACTIVE_CURVE, Joint, Muscle, OsimModel, PathPoint, _Reader
+from .reader import (
+    GROUND,
+    MILLARD_ACTIVE_CURVE,
+    Joint,
+    Muscle,
+    OsimModel,
+    PathPoint,
+    standard_joint_axes,
+)
 from .urdf_writer import num, nums
 
 #: The OpenSimDocument version written: OpenSim 4.6's own (no format conversion on loading).
@@ -152,7 +159,7 @@ def _has_own_axes(joint: Joint) -> bool:
     """Whether a standard joint's axes are still its type's own (as the reader builds them)."""
     if joint.type == "CustomJoint":
         return True
-    translations, rotations, _ = _Reader(Path("<writer>")).joint_axes(ET.Element(joint.type))
+    translations, rotations, _ = standard_joint_axes(joint.type)
     ours, theirs = joint.translations + joint.rotations, translations + rotations
     return len(ours) == len(theirs) and all(
         a.name == b.name

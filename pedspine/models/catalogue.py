@@ -1,0 +1,69 @@
+"""The shipped pediatric models: 13 ages x 2 sexes, built into ``urdf/pediatric/NAME/``.
+
+Each folder holds ``NAME.urdf``, ``NAME.sidecar.json``, ``NAME.osim`` (the same model for
+OpenSim 4.x), ``NAME.build_report.json``/``.txt``, ``NAME.card.md`` (the model card) and the
+base models' ``LICENSE``. :func:`build_models` builds every model completely (in worker
+processes) before writing it, and writes each folder all at once, so nothing half-written is
+left; the files are deterministic (a test rebuilds one and compares bytes).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+from ..base_models.build import loaded
+from ..data import urdf_dir
+from ..files import write_all_or_nothing
+from ..paper_tables import AGES_YEARS, SEXES
+from .card import model_card
+from .pediatric import build_pediatric, model_name
+from .recipe import recipe_for
+
+#: (sex, age) of every shipped pediatric model, in order
+SHIPPED = tuple((sex, age) for sex in SEXES for age in AGES_YEARS)
+
+
+def pediatric_dir() -> Path:
+    return urdf_dir() / "pediatric"
+
+
+def model_files_text(sex: str, age_years: float) -> tuple[str, dict[str, str]]:
+    """(name, file name -> text) of one pediatric model, built in memory."""
+    recipe = recipe_for(sex, age_years)
+    build = build_pediatric(recipe)
+    files = build.files()
+    model = loaded(build.model)[0]
+    files[f"{build.name}.card.md"] = model_card(model, files[f"{build.name}.urdf"], recipe)
+    licence = urdf_dir() / "base" / f"adult_{sex}" / "LICENSE"
+    files["LICENSE"] = licence.read_text(encoding="utf-8")
+    return build.name, files
+
+
+def _build_one(case: tuple[str, int]) -> tuple[str, dict[str, str]]:
+    return model_files_text(*case)
+
+
+def build_models(
+    out_dir: Path | None = None,
+    cases: Sequence[tuple[str, int]] = SHIPPED,
+    *,
+    workers: int | None = None,
+) -> list[Path]:
+    """Build ``cases`` (default: all 26) into ``out_dir/NAME/``; returns the folders written.
+
+    Each model folder is written as soon as its model is built (a long run keeps what it
+    finished); ``workers`` processes build in parallel (default: one per core).
+    """
+    out_dir = pediatric_dir() if out_dir is None else Path(out_dir)
+    written = []
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        for name, files in pool.map(_build_one, cases):
+            write_all_or_nothing(out_dir / name, files)
+            written.append(out_dir / name)
+    return written
+
+
+def shipped_names() -> list[str]:
+    return [model_name(sex, age) for sex, age in SHIPPED]

@@ -1,0 +1,169 @@
+"""The pediatric build pipeline: a :class:`~pedspine.models.recipe.Recipe` -> model files.
+
+One function, :func:`build_pediatric`, makes every pediatric model (the 26 of the reference
+paper are 26 recipes), in the paper's order (§2.2):
+
+1. the adult base model of the recipe's sex (``urdf/base/adult_SEX/adult_SEX.osim``);
+2. sagittal alignment (Table A4, :mod:`.alignment`) in the base model's size;
+3. segment lengths and masses (Tables A1, A2, :mod:`.segments`), inertias with mass and
+   length squared;
+4. boys: segment CoM positions and transverse radii of gyration (Table A3, :mod:`.inertia`);
+5. muscle strength (Table A5, :mod:`.strength`);
+6. muscle fibre and tendon slack lengths times the ratio of path lengths at the neutral pose,
+   pediatric over base (as OpenSim's ScaleTool does);
+7. the pelvis lowered so that the feet stand on the floor (ground height 0).
+
+Each build is checked on the URDF + sidecar it produces (stature, floor, total mass; see
+:func:`pedspine.base_models.build.finish_build`) before anything is written.
+"""
+
+from __future__ import annotations
+
+import copy
+from functools import cache
+
+import numpy as np
+
+from ..base_models.build import BaseModelBuild, finish_build, loaded, muscle_lengths_m
+from ..base_models.measure import standing
+from ..base_models.merge import Change
+from ..base_models.subject import Subject
+from ..data import urdf_dir
+from ..model import Model
+from ..osim import read_osim
+from ..osim.reader import OsimModel
+from ..osim.scale import scale_bodies, scale_muscle_lengths
+from . import alignment, inertia, segments
+from .recipe import Recipe
+
+
+def model_name(sex: str, age_years: float) -> str:
+    """``male_06`` ... ``female_18`` for whole ages; ``male_10.50`` for a fractional one."""
+    age = float(age_years)
+    return f"{sex}_{int(age):02d}" if age.is_integer() else f"{sex}_{age:05.2f}"
+
+
+@cache
+def _base_osim(sex: str) -> OsimModel:
+    name = f"adult_{sex}"
+    return read_osim(urdf_dir() / "base" / name / f"{name}.osim")
+
+
+def base_model(sex: str) -> OsimModel:
+    """A fresh copy of the adult base model of ``sex`` as read from its shipped ``.osim``."""
+    return copy.deepcopy(_base_osim(sex))
+
+
+def _in_pinocchio(model: OsimModel) -> Model:
+    return loaded(model)[0]
+
+
+def _lower_to_floor(model: OsimModel, measured: Model) -> tuple[OsimModel, float]:
+    out = copy.deepcopy(model)
+    floor = standing(measured).floor_m
+    out.coordinates["pelvis_ty"].default_si -= floor
+    return out, floor
+
+
+def _aligned(base: OsimModel, recipe: Recipe, changes: list[Change]) -> OsimModel:
+    out = alignment.align(
+        base, _in_pinocchio, recipe.segmental_deg, recipe.pelvic_tilt_deg, recipe.sacral_slope_deg
+    )
+    changes.append(
+        Change(
+            "model",
+            "sagittal alignment",
+            "modified",
+            f"Table A4: pelvic tilt {recipe.pelvic_tilt_deg:.2f} deg, sacral slope "
+            f"{recipe.sacral_slope_deg:.2f} deg (sacral endplate markers added), intersegmental "
+            "angles L5/S1..T1/T2 as tabled; legs, arms and head keep their ground orientation "
+            "in the neutral pose (pedspine.models.alignment)",
+        )
+    )
+    return out
+
+
+def _scaled(
+    aligned: OsimModel, recipe: Recipe, base_stature_m: float, changes: list[Change]
+) -> tuple[OsimModel, dict, dict]:
+    factors, targets = segments.length_factors(_in_pinocchio(aligned), recipe, base_stature_m)
+    masses = segments.body_masses_kg({n: b.mass_kg for n, b in aligned.bodies.items()}, recipe)
+    out = scale_bodies(
+        aligned, segments.body_length_factors(factors), masses, inertia_rule="mass_length2"
+    )
+    out = segments.drop_subtalar(out, _in_pinocchio(out), targets["subtalar_drop"])
+    changes.append(
+        Change(
+            "model",
+            "segment lengths and masses",
+            "modified",
+            "Tables A1, A2: length factors "
+            + ", ".join(f"{k} {v:.5f}" for k, v in factors.items())
+            + f"; subtalar joints {targets['subtalar_drop'] * 1000:.2f} mm lower on the talus"
+            "; segment masses as Table A2's fractions (normalised to sum to 1), shared "
+            "among each segment's bodies as in the base model; inertias x mass ratio x length "
+            "factor squared (pedspine.models.segments)",
+        )
+    )
+    return out, factors, targets
+
+
+def _muscles(
+    model: OsimModel, base_lengths: dict[str, float], recipe: Recipe, changes: list[Change]
+) -> tuple[OsimModel, list[dict[str, object]]]:
+    from . import strength
+
+    lengths = muscle_lengths_m(_in_pinocchio(model))
+    out = scale_muscle_lengths(model, {n: lengths[n] / base_lengths[n] for n in base_lengths})
+    forces = strength.max_forces_N(out.muscles, recipe.sex, recipe.age_years)
+    for m in out.muscles:
+        m.max_isometric_force_N = float(forces[m.name])
+    changes.append(
+        Change(
+            "muscle",
+            f"all {len(out.muscles)} muscles",
+            "modified",
+            "optimal fibre and tendon slack lengths x the ratio of path lengths at the neutral "
+            "pose (pediatric over base); maximum isometric forces by Table A5 "
+            "(pedspine.models.strength)",
+        )
+    )
+    return out, strength.strength_report(out.muscles, recipe.sex, recipe.age_years)
+
+
+def build_pediatric(recipe: Recipe, name: str | None = None) -> BaseModelBuild:
+    """Build the model of ``recipe`` (module docstring); nothing is written.
+
+    Raises:
+        BuildError: the built model misses its stature, floor or mass, or a Table A3 inertia
+            cannot be met.
+    """
+    name = name or model_name(recipe.sex, recipe.age_years)
+    base = base_model(recipe.sex)
+    base.name = name
+    base_loaded = _in_pinocchio(base)
+    base_stature = standing(base_loaded).stature_m
+    base_lengths = muscle_lengths_m(base_loaded)
+    changes: list[Change] = []
+    model = _aligned(base, recipe, changes)
+    model, factors, targets = _scaled(model, recipe, base_stature, changes)
+    a3_rows: list[dict[str, object]] = []
+    if recipe.com_fractions is not None and recipe.gyration_fractions is not None:
+        model, a3_rows = inertia.apply_table_a3(
+            model,
+            _in_pinocchio(model),
+            recipe.com_fractions,
+            recipe.gyration_fractions,
+            targets["hand"],
+        )
+    model, strength_rows = _muscles(model, base_lengths, recipe, changes)
+    model, floor = _lower_to_floor(model, _in_pinocchio(model))
+    subject = Subject(recipe.sex, recipe.stature_m, recipe.mass_kg, recipe.basis)
+    build = finish_build(name, model, subject, changes)
+    build.report["recipe"] = recipe.to_dict()
+    build.report["length_factors"] = factors
+    build.report["target_lengths_m"] = targets
+    build.report["table_a3"] = a3_rows
+    build.report["strength"] = strength_rows
+    build.report["floor_offset_m"] = float(np.round(floor, 12))
+    return build
