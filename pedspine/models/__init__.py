@@ -1,0 +1,1 @@
+"""The pediatric models (reference paper §2.2): scaling of the adult base models by age and sex."""
