@@ -11,53 +11,56 @@ Areas and forces
     and QL 7.2/8.1 cm² at L3/L4(/L5), against Table A5's 18-year-old boy MF 6.35/8.74/10.57
     (factor 0.92), PM 12.05/17.72/15.41 (factor 1.06), QL 6.63/8.54 (factor 1.31): per side the
     ratios are 0.8-1.2, bilateral they would be 0.4-0.6, far from the printed factors. ES does
-    not decide it: the base model's ES is 55.8/81.6/85.0 cm² per side (111.6 ... bilateral)
-    against 18.88/18.13/3.33 (factor 1.01), so this model's ES is 3-25 times the paper's at
-    these planes either way (its long iliocostalis and longissimus fascicles cross all three).
+    not decide it: the base model's ES is 55.8/81.6/85.0 cm² per side (twice that bilateral)
+    against 18.88/18.13/3.33 (factor 1.01), 3 to 25 times the paper's at these planes either
+    way (its long iliocostalis and longissimus fascicles cross all three planes).
 
-Scaling rule (``max_forces_N``)
+Scaling rule (:func:`max_forces_N`)
     * ES, MF, PM, QL fascicles with CSA levels, per group and side: the fascicles are pooled
-      into classes of equal ``csa_levels``; each class gets one factor k (times its base force).
-      Stage 1: the areas closest to Table A5 in relative least squares with
+      into classes of equal ``csa_levels``, each class gets one factor k on its base forces.
+      Stage 1: the areas closest to Table A5 in relative least squares with every
       k >= ``MIN_FACTOR_FRACTION`` x the group's Table A5 factor (bounded least squares).
-      Stage 2: among the factors giving exactly those areas, the least change from the group's
-      factor, min sum_c area_c (k_c - k_group)^2 (this also shows that one factor per class is
-      optimal). A fascicle class therefore keeps the group factor unless Table A5 asks
-      otherwise. Bruno et al. (2015), to which the paper points for the method, is not available
-      to us; this rule is ours. Where Table A5 is reachable (ES, MF, QL at every age) the areas
-      are exact; PM is not: all its fascicles cross L5 below L4 and L4 below L3, so its areas
-      must rise caudally, while Table A5's PM L5 is below L4 at 22 of 26 ages; the fit gives
-      the isotonic (pooled L4 = L5) areas, up to 9% off (``strength_report`` shows it). ES
-      reaches 3.33 cm² at L5 only by cutting the fascicles crossing L5 to a few per cent of
-      their force (the base model's ES is much larger than the paper's, see above).
-    * ``csa_mode="relative"`` (an alternative, not the paper's printed numbers): targets are the
-      base model's own areas x the group factor at 18 x Table A5(age) / Table A5(18), level by
-      level: Table A5's growth profile on the base model's anatomy.
-    * Every other fascicle: its Table A5 factor, named by the taxonomy's ``strength_rule``
+      Stage 2: among the factors giving exactly those areas, the least change from the group
+      factor, min sum_c area_c (k_c - k_group)^2 (one factor per class is then optimal for
+      single fascicles too). A class keeps the group factor unless Table A5 asks otherwise.
+      Bruno et al. (2015), where the paper says its CSA scaling is described, is not available
+      to us; this rule is ours.
+    * Reachability: ES, MF and QL reach Table A5 exactly at every age. PM cannot: every PM
+      fascicle crossing L3 crosses L4 and every one crossing L4 crosses L5, so its areas rise
+      caudally, while Table A5's PM falls from L4 to L5 in 24 of its 26 rows (all but age 6);
+      the fit gives the best rising areas (L4 and L5 pooled), up to 8.9% off
+      (:func:`strength_report` shows it). ES reaches 3.33 cm² at L5 only by cutting the
+      fascicles that cross L5 to 0.3-7% of their base force (the floor holds ``LTpL_L5``).
+    * ``csa_mode="relative"`` (an alternative to the printed areas): the targets are the base
+      model's own areas x the group factor at 18 x Table A5(age) / Table A5(18), level by level,
+      i.e. Table A5's growth profile on the base model's anatomy; every group, PM included,
+      reaches them exactly.
+    * Every other fascicle: the Table A5 factor its taxonomy ``strength_rule`` names
       (``factor:ES`` ... for the other levels of ES, MF, PM, QL; ``RA_IO_EO`` for RA, IO, EO and
-      transversus; ``LD_Trap`` for LD, trapezius, serratus anterior; ``Overall`` for neck and
+      transversus; ``LD_Trap`` for LD, trapezius and serratus anterior; ``Overall`` for neck and
       limbs). QL has no L5 area in Table A5, so no QL fascicle is fitted at L5. The PM column
       scales PM's other levels; it equals the RA,IO,EO column in all 26 rows.
     * Fractional ages interpolate Table A5 linearly between whole years.
-    * ``csa_scale`` {group: multiplier} multiplies the group's forces at the end (targets and
-      factors alike, so its areas are Table A5's x the multiplier). ``mms_N_per_cm2`` converts
-      trunk areas to forces: forces of the trunk groups (all but neck, upper and lower limb,
-      the muscles whose CSA the paper converts) scale by mms/100; neck and limbs are base force
-      x Overall whatever the MMS. Areas (:func:`fascicle_areas_cm2` with the same MMS) do not
-      depend on it.
+    * ``csa_scale`` {group: multiplier} multiplies the group's forces at the end (areas and
+      factors alike: its areas become Table A5's x the multiplier). ``mms_N_per_cm2`` converts
+      the trunk's areas to forces: the trunk groups' forces (every group but neck, upper and
+      lower limb: the muscles whose CSA the paper converts) scale by mms/100; neck and limbs are
+      base force x Overall whatever the MMS. Areas computed with the same MMS
+      (:func:`fascicle_areas_cm2`) do not depend on it.
 
-The female adult (``adult_female_max_forces_N``)
-    The paper scaled girls from a female adult model we do not have. Table A5 gives, for each
-    sex, the 18-year-old's areas and the factor relative to that sex's adult model, so the
-    adult model's area is A_adult = CSA_18 / factor_18 (taking the factor as the CSA ratio it
-    was "established" from). The female/male adult ratio of a group is
-    sum_L (CSA_18f / f_18f) / sum_L (CSA_18m / f_18m): ES 0.722, MF 0.777, PM 0.591, QL 0.673.
-    Groups without areas follow how the paper built their factors: RA, IO, EO (and transversus)
-    the PM ratio (their column equals PM's), LD, Trap (and serratus) the mean of ES, MF, QL
-    (0.724; the LD,Trap column is the mean of the ES, MF, QL columns in the rows checked), neck
-    and limbs the mean of the level ratios of ES, MF, QL at L3-L4 and PM at L3-L5 (0.667, the
-    paper's rule for Overall). By construction an 18-year-old girl's other levels are then the
-    boy's x Table A5's female/male area ratio at 18.
+The female adult (:func:`adult_female_max_forces_N`)
+    The paper scaled girls from a female adult model we do not have. Table A5 gives each sex's
+    18-year-old areas and factors relative to that sex's adult model, so the adult model's area
+    is A_adult = CSA_18 / factor_18 (taking the factor as the area ratio it was "established"
+    from). A group's female/male adult ratio is sum_L (CSA_18f / f_18f) / sum_L (CSA_18m / f_18m):
+    ES 0.722, MF 0.777, PM 0.591, QL 0.673. Groups without areas follow how the paper built
+    their factors: RA, IO, EO (and transversus) take PM's ratio (their column equals PM's); LD,
+    Trap (and serratus) the mean of ES, MF, QL, 0.724 (the LD,Trap column is the mean of the ES,
+    MF, QL columns to the printed digit in 24 of 26 rows; male 14 and female 15 are 0.007 off);
+    neck and limbs the mean of the level ratios of ES, MF, QL at L3-L4 and PM at L3-L5, 0.667
+    (the paper's rule for Overall). Every female fascicle is the male's x its group's ratio; at
+    18 a girl's other levels are then the boy's x Table A5's female/male area ratio at 18 (ES
+    0.58, MF 0.62, PM 0.62, QL 0.53).
 """
 
 from __future__ import annotations
