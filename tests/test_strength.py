@@ -170,9 +170,9 @@ def test_forces_finite_and_positive(male, sex, age):
     # no fitted fascicle falls below the documented floor of its group factor
     factors = pt.strength_factors(sex, age)
     for name, f in forces.items():
-        k_floor = st.MIN_FACTOR_FRACTION * factors[muscle_taxon(name).group]
-        if muscle_taxon(name).group in CSA_GROUPS:
-            assert f >= male[name] * k_floor * (1 - 1e-9), name
+        group = muscle_taxon(name).group
+        if group in CSA_GROUPS:
+            assert f >= male[name] * st.MIN_FACTOR_FRACTION * factors[group] * (1 - 1e-9), name
 
 
 # --- knobs ----------------------------------------------------------------------------------
