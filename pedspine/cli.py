@@ -25,10 +25,78 @@ def _import_osim(args: argparse.Namespace) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="pedspine", description=DESCRIPTION)
-    parser.add_argument("--version", action="version", version=f"pedspine {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True)
+def _stand(args: argparse.Namespace) -> int:
+    from .model import Model
+    from .statics.standing import relaxed_standing
+
+    standing = relaxed_standing(Model.shipped(args.model))
+    print("\n".join(standing_text(standing)))
+    for problem in standing.problems:
+        print(f"pedspine: check failed: {problem}", file=sys.stderr)
+    return 1 if standing.problems else 0
+
+
+def standing_text(standing) -> list[str]:
+    """The lines ``pedspine stand`` prints: what was solved, then the spinal loads per level
+    (top of the spine first)."""
+    r = standing.result
+    ground, ground_value = standing.largest_reserve(on_ground=True)
+    muscle, muscle_value = standing.largest_reserve(on_ground=False)
+    max_kN = max(s.max_force_N for s in standing.supports) / 1000
+    lines = [
+        f"pedspine stand: relaxed standing of the shipped model {standing.model_name!r}",
+        f"  body      {standing.body_mass_kg:.2f} kg, weight {standing.body_weight_N:.1f} N "
+        "(1 BW, body weight)",
+        "  pose      neutral (every coordinate at its default), no external load",
+        f"  supports  heel and toe of each foot on the floor ({len(standing.supports)} point "
+        f"actuators, {max_kN:g} kN",
+        f"            per axis), carrying {standing.floor_force_N:.1f} N up",
+        f"  solve     static optimisation of {len(r.muscle_names)} muscles (sum of squared "
+        f"activations), largest {r.activations.max():.3f}",
+        f"  reserves  largest {abs(muscle_value):.3g} N·m ({muscle}); on the joint to ground "
+        f"{abs(ground_value):.3g} ({ground})",
+        *check_lines(standing.problems, r.residual_norm),
+        "",
+        "Spinal loads: what the inferior vertebra applies to the superior one, in the inferior",
+        "vertebra's disc frame. Compression +, AP shear + anterior, lateral shear + right; the",
+        "flexion-extension moment + extends (as *_FE). The joints rotate freely, so the muscles",
+        "carry the moments: the moment left is the joint's reserve (near 0 when all is well).",
+        "",
+        f"{'level':<9}{'compression N':>15}{'BW':>7}{'AP shear N':>12}{'lat. shear N':>14}"
+        f"{'FE moment N·m':>15}",
+    ]
+    for row in reversed(r.spinal_loads.levels):
+        lines.append(
+            f"{row.label:<9}{row.compression_N:>15.1f}{row.compression_N / r.body_weight_N:>7.2f}"
+            f"{row.shear_ap_N:>12.1f}{row.shear_ml_N:>14.1f}{row.moment_z_Nm:>15.2f}"
+        )
+    return lines
+
+
+def check_lines(problems, residual_norm: float) -> list[str]:
+    """The header's ``check`` lines of :func:`standing_text`."""
+    if problems:
+        return [f"  check     FAILED: {len(problems)} problems (on stderr)"]
+    return [
+        f"  check     passed: solved, residual {residual_norm:.1e}, activations in [0, 1], "
+        "no reserve",
+        "            doing the work of the muscles or the floor",
+    ]
+
+
+def _add_stand(sub) -> None:
+    p = sub.add_parser(
+        "stand",
+        help="relaxed standing of a shipped model: print the spinal loads per level",
+        description="Solve relaxed standing (neutral pose, heel and toe of each foot on the "
+        "floor, no external load) of a shipped model by static optimisation, check the result "
+        "and print the load on every intervertebral joint. Exit code 1 when the check fails.",
+    )
+    p.add_argument("--model", default="adult_male", help="shipped model name (default: adult_male)")
+    p.set_defaults(func=_stand)
+
+
+def _add_import_osim(sub) -> None:
     p = sub.add_parser(
         "import-osim",
         help="import an OpenSim 4.x model as URDF + sidecar",
@@ -51,6 +119,18 @@ def build_parser() -> argparse.ArgumentParser:
         "least-squares slope over the range (default) or tangent at the default pose",
     )
     p.set_defaults(func=_import_osim)
+
+
+#: One function per subcommand, each adding its parser to the subparsers.
+SUBCOMMANDS = (_add_import_osim, _add_stand)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="pedspine", description=DESCRIPTION)
+    parser.add_argument("--version", action="version", version=f"pedspine {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+    for add in SUBCOMMANDS:
+        add(sub)
     return parser
 
 
