@@ -162,3 +162,14 @@ def test_readme_main_job_runs_on_the_shipped_files_alone():
     assert main_job == "pip install -e . && pedspine stand"
     assert "scripts/" not in first_block and "../shared" not in first_block
     assert "## Rebuilding the models" in readme
+
+
+def test_stand_exits_1_and_lists_the_problems_when_the_check_fails(tmp_path):
+    # the cyclist model's rib coordinates (T6_r6R_X...) have no muscles that hold them in
+    # standing: their reserves do the work, which result.check() reports
+    run = run_pedspine("stand", "--model", "cyclistFullBodyMuscle", cwd=tmp_path)
+    assert run.returncode == 1
+    assert "check     FAILED" in run.stdout
+    assert "L5/S1" in run.stdout  # the table is still printed
+    problems = run.stderr.splitlines()
+    assert problems and all(p.startswith("pedspine: check failed: reserve on ") for p in problems)
