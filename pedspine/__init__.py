@@ -21,6 +21,7 @@ from .exceptions import (
 )
 from .frame import Frame
 from .model import Model
+from .models.load import load_model
 from .muscles.capacity import MuscleCapacity
 from .muscles.geometry import MuscleGeometry
 from .statics.inverse_dynamics import inverse_dynamics
@@ -54,4 +55,5 @@ __all__ = [
     "__version__",
     "intervertebral_loads",
     "inverse_dynamics",
+    "load_model",
 ]

@@ -121,8 +121,54 @@ def _add_import_osim(sub) -> None:
     p.set_defaults(func=_import_osim)
 
 
+def _models(args: argparse.Namespace) -> int:
+    from .data import shipped_models
+
+    for name, (urdf, _) in shipped_models().items():
+        print(f"{name:32s} {urdf.parent.parent.name}/{urdf.parent.name}")
+    return 0
+
+
+def _add_models(sub) -> None:
+    p = sub.add_parser(
+        "models",
+        help="list the shipped models",
+        description="List the shipped models (name and folder under urdf/): the 26 pediatric "
+        "models (male_06 ... female_18), the adult base models and the imported sources.",
+    )
+    p.set_defaults(func=_models)
+
+
+def _build_models(args: argparse.Namespace) -> int:
+    import time
+
+    from .models.catalogue import SHIPPED, build_models, parse_cases
+
+    cases = parse_cases(args.only) if args.only else list(SHIPPED)
+    start = time.perf_counter()
+    for folder in build_models(args.out, cases, workers=args.workers):
+        print(f"wrote {folder}")
+    print(f"built {len(cases)} models in {time.perf_counter() - start:.1f} s")
+    return 0
+
+
+def _add_build_models(sub) -> None:
+    p = sub.add_parser(
+        "build-models",
+        help="rebuild the pediatric models into urdf/pediatric/",
+        description="Build the pediatric models (reference paper §2.2: Tables A1-A5 applied to "
+        "the adult base models) as URDF + sidecar + .osim + model card, one folder per model, "
+        "each written only once complete. Deterministic: rewrites the shipped files byte for "
+        "byte.",
+    )
+    p.add_argument("--out", default=None, help="output folder (default: urdf/pediatric)")
+    p.add_argument("--only", default=None, help="a subset, e.g. male:10,female:6")
+    p.add_argument("--workers", type=int, default=None, help="processes (default: one per core)")
+    p.set_defaults(func=_build_models)
+
+
 #: One function per subcommand, each adding its parser to the subparsers.
-SUBCOMMANDS = (_add_import_osim, _add_stand)
+SUBCOMMANDS = (_add_import_osim, _add_stand, _add_models, _add_build_models)
 
 
 def build_parser() -> argparse.ArgumentParser:

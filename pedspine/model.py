@@ -172,7 +172,9 @@ class Model:
 
     @property
     def name(self) -> str:
-        """The model's name (its sidecar file's stem)."""
+        """The model's name (its sidecar file's stem; the sidecar's ``model`` made in memory)."""
+        if self.sidecar_path is None:
+            return self.sidecar.model
         return self.sidecar_path.name.removesuffix(".sidecar.json")
 
     # -- names ------------------------------------------------------------------------------

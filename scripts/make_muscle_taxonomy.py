@@ -127,6 +127,10 @@ FACTOR = {
 }
 #: Table A5 levels with a CSA, per group
 CSA_LEVELS = {"ES": (3, 4, 5), "MF": (3, 4, 5), "PM": (3, 4, 5), "QL": (3, 4)}
+#: groups whose area at Lk counts the fascicles attached to vertebra Lk as their most superior
+#: spinal body, not those crossing Lk's plane (tables/SOURCES.md: the base model's ES crossing
+#: the L3-L5 planes is 3-25 times Table A5's, attached there 0.65-1.5 times)
+CSA_BY_ATTACHMENT = ("ES",)
 #: spinal bodies, inferior to superior, and their level labels
 SPINE = (
     ("sacrum", "S1"),
@@ -222,6 +226,8 @@ def taxonomy_rows() -> list[dict[str, str]]:
         csa, csa_female = (
             [k for k in crossings[n][m.name] if k in CSA_LEVELS.get(group, ())] for n in MODELS
         )
+        if group in CSA_BY_ATTACHMENT:
+            csa = csa_female = [k for k in CSA_LEVELS[group] if high == f"L{k}"]
         if csa != csa_female:
             raise SystemExit(f"error: {m.name} crosses {csa} (male) but {csa_female} (female)")
         factor = FACTOR.get(f"{group}:{subgroup}", FACTOR.get(group))

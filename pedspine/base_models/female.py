@@ -6,6 +6,7 @@ import copy
 
 from ..anatomy import TRUNK_PARTS, bodies_of, landmarks, segment_of, segments
 from ..anthropometry import REFERENCE_SUBJECT
+from ..models.strength import adult_female_max_forces_N, female_to_male_ratios
 from ..osim.scale import scale_bodies, scale_muscle_lengths
 from .build import (
     BaseModelBuild,
@@ -99,13 +100,18 @@ def derive_female(male: BaseModelBuild, name: str = "adult_female") -> BaseModel
             "de Leva's female/male mass-fraction ratios x the mass ratio, then all x "
             f"{normalise:.5f} to sum to the subject's mass; inertias x mass ratio x length "
             "factor squared; muscle "
-            "fibre and tendon slack lengths x the path length ratio; maximum isometric forces kept",
+            "fibre and tendon slack lengths x the path length ratio; maximum isometric forces x "
+            "the female/male adult ratio of the fascicle's group derived from Table A5 "
+            "(pedspine.models.strength.female_to_male_ratios)",
         )
     )
     scaled = scale_bodies(src, factors, masses, inertia_rule="mass_length2")
     m_female, _ = loaded(scaled)
     l_male, l_female = muscle_lengths_m(m_male), muscle_lengths_m(m_female)
     scaled = scale_muscle_lengths(scaled, {n: l_female[n] / l_male[n] for n in l_male})
+    forces = adult_female_max_forces_N(male.model.muscles)
+    for m in scaled.muscles:
+        m.max_isometric_force_N = float(forces[m.name])
     scaled = set_vertex_and_floor(scaled, m_female, stature, "female", changes)
     build = finish_build(name, scaled, subject, changes)
     build.report["female_length_factors"] = {
@@ -118,4 +124,5 @@ def derive_female(male: BaseModelBuild, name: str = "adult_female") -> BaseModel
         },
     }
     build.report["female_mass_normalisation"] = normalise
+    build.report["female_strength_ratios"] = female_to_male_ratios()
     return build

@@ -15,11 +15,12 @@ from pathlib import Path
 
 from ..base_models.build import loaded
 from ..data import urdf_dir
+from ..exceptions import InvalidValueError
 from ..files import write_all_or_nothing
 from ..paper_tables import AGES_YEARS, SEXES
 from .card import model_card
 from .pediatric import build_pediatric, model_name
-from .recipe import recipe_for
+from .recipe import check_sex, recipe_for
 
 #: (sex, age) of every shipped pediatric model, in order
 SHIPPED = tuple((sex, age) for sex in SEXES for age in AGES_YEARS)
@@ -63,6 +64,24 @@ def build_models(
             write_all_or_nothing(out_dir / name, files)
             written.append(out_dir / name)
     return written
+
+
+def parse_cases(text: str) -> list[tuple[str, int]]:
+    """``"male:10,female:6"`` -> ``[("male", 10), ("female", 6)]`` (whole ages 6-18).
+
+    Raises:
+        InvalidValueError: an item that is not ``SEX:AGE``, an unknown sex or another age.
+    """
+    cases = []
+    for item in (t.strip() for t in text.split(",")):
+        sex, _, age = item.partition(":")
+        if not age.strip().isdigit():
+            raise InvalidValueError("model", item, "SEX:AGE with a whole age, e.g. male:10")
+        sex, age_years = check_sex(sex.strip()), int(age)
+        if age_years not in AGES_YEARS:
+            raise InvalidValueError("age_years", age_years, f"a whole age {AGES_YEARS[0]}-18")
+        cases.append((sex, age_years))
+    return cases
 
 
 def shipped_names() -> list[str]:

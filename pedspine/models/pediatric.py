@@ -115,7 +115,7 @@ def _muscles(
 
     lengths = muscle_lengths_m(_in_pinocchio(model))
     out = scale_muscle_lengths(model, {n: lengths[n] / base_lengths[n] for n in base_lengths})
-    forces = strength.max_forces_N(out.muscles, recipe.sex, recipe.age_years)
+    forces = strength.max_forces_N(model.muscles, recipe.sex, recipe.age_years)
     for m in out.muscles:
         m.max_isometric_force_N = float(forces[m.name])
     changes.append(
@@ -128,7 +128,12 @@ def _muscles(
             "(pedspine.models.strength)",
         )
     )
-    return out, strength.strength_report(out.muscles, recipe.sex, recipe.age_years)
+    table = strength.strength_report(model.muscles, recipe.sex, recipe.age_years)
+    rows = [
+        {k: (None if isinstance(v, float) and v != v else v) for k, v in r.items()}
+        for r in table.to_dict("records")
+    ]
+    return out, rows
 
 
 def build_pediatric(recipe: Recipe, name: str | None = None) -> BaseModelBuild:

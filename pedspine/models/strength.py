@@ -5,15 +5,17 @@ Areas and forces
     muscle stress (MMS), 100 N/cm² in the paper (§2.2.2) and in the Bruno et al. lineage the base
     models come from; the base models' forces are read as areas at 100 N/cm². A group's area at
     level L3, L4 or L5 is the sum of the areas of its fascicles whose ``csa_levels``
-    (``tables/muscle_taxonomy.csv``: the horizontal mid-vertebra planes the path crosses at the
-    neutral pose) include that level, **per side**: Table A5's areas are one side's. Evidence:
-    the adult male base model's right-side areas are MF 6.8/9.0/12.1 cm², PM 11.1/14.6/18.8 cm²
-    and QL 7.2/8.1 cm² at L3/L4(/L5), against Table A5's 18-year-old boy MF 6.35/8.74/10.57
-    (factor 0.92), PM 12.05/17.72/15.41 (factor 1.06), QL 6.63/8.54 (factor 1.31): per side the
-    ratios are 0.8-1.2, bilateral they would be 0.4-0.6, far from the printed factors. ES does
-    not decide it: the base model's ES is 55.8/81.6/85.0 cm² per side (twice that bilateral)
-    against 18.88/18.13/3.33 (factor 1.01), 3 to 25 times the paper's at these planes either
-    way (its long iliocostalis and longissimus fascicles cross all three planes).
+    (``tables/muscle_taxonomy.csv``) include that level, **per side**: Table A5's areas are one
+    side's. ``csa_levels`` are, for MF, PM and QL, the horizontal mid-vertebra planes the path
+    crosses at the neutral pose; for ES, the vertebra the fascicle attaches to as its most
+    superior spinal body. Evidence: the adult male base model's right-side areas are MF
+    6.8/9.0/12.1 cm², PM 11.1/14.6/18.8 cm² and QL 7.2/8.1 cm² at L3/L4(/L5), against Table
+    A5's 18-year-old boy MF 6.35/8.74/10.57 (factor 0.92), PM 12.05/17.72/15.41 (factor 1.06),
+    QL 6.63/8.54 (factor 1.31): per side the ratios are 0.8-1.2, bilateral 0.4-0.6, far from
+    the printed factors. The base model's ES crossing those planes is 55.8/81.6/85.0 cm² per
+    side against 18.88/18.13/3.33 (factor 1.01), 3 to 25 times the paper's (its long
+    iliocostalis and longissimus fascicles cross all three planes, largely as tendon); ES
+    attached at L3/L4/L5 is 12.8/26.9/5.1 cm², 0.65-1.5 times the paper's: the ES rule.
 
 Scaling rule (:func:`max_forces_N`)
     * ES, MF, PM, QL fascicles with CSA levels, per group and side: the fascicles are pooled
@@ -29,8 +31,9 @@ Scaling rule (:func:`max_forces_N`)
       fascicle crossing L3 crosses L4 and every one crossing L4 crosses L5, so its areas rise
       caudally, while Table A5's PM falls from L4 to L5 in 24 of its 26 rows (all but age 6);
       the fit gives the best rising areas (L4 and L5 pooled), up to 8.9% off
-      (:func:`strength_report` shows it). ES reaches 3.33 cm² at L5 only by cutting the
-      fascicles that cross L5 to 0.3-7% of their base force (the floor holds ``LTpL_L5``).
+      (:func:`strength_report` shows it). ES's levels hold disjoint fascicles (by attachment),
+      so its fit is one factor per level; the scaled ES totals follow Table A5's ES factor
+      (adult male at 18: 0.96 of the base ES force, factor 1.01; at 10: 0.52, factor 0.59).
     * ``csa_mode="relative"`` (an alternative to the printed areas): the targets are the base
       model's own areas x the group factor at 18 x Table A5(age) / Table A5(18), level by level,
       i.e. Table A5's growth profile on the base model's anatomy; every group, PM included,

@@ -1,0 +1,39 @@
+"""``load_model``: a ready pediatric model for a sex and age, optionally a subject's size."""
+
+from __future__ import annotations
+
+from ..data import shipped_models
+from ..model import Model
+from .pediatric import build_pediatric, model_name
+from .recipe import recipe_for
+
+
+def subject_model_name(sex: str, age_years: float, height_m: float, mass_kg: float) -> str:
+    """Name of a subject model, e.g. ``male_10_1.452m_38.1kg``."""
+    return f"{model_name(sex, age_years)}_{height_m:.3f}m_{mass_kg:.1f}kg"
+
+
+def load_model(
+    sex: str, age_years: float, *, height_m: float | None = None, mass_kg: float | None = None
+) -> Model:
+    """The pediatric model of ``sex`` ("male" or "female") and ``age_years`` (6-18).
+
+    A whole age loads the shipped files (``urdf/pediatric/``); a fractional age (10.5) builds
+    the model in memory from the reference paper's tables interpolated linearly between the
+    neighbouring years; ``height_m`` / ``mass_kg`` (a subject's stature in m and mass in kg)
+    build it for that subject, segment proportions kept (as the paper did for its validation
+    studies). Every model keeps the base models' markers (``vertex`` included).
+
+    Raises:
+        InvalidValueError: an unknown sex, an age outside 6-18 or NaN, a non-positive or
+            non-finite size; raised before any work.
+    """
+    recipe = recipe_for(sex, age_years, height_m=height_m, mass_kg=mass_kg)
+    name = model_name(recipe.sex, recipe.age_years)
+    if height_m is None and mass_kg is None and name in shipped_models():
+        return Model.shipped(name)
+    if height_m is not None or mass_kg is not None:
+        name = subject_model_name(recipe.sex, recipe.age_years, recipe.stature_m, recipe.mass_kg)
+    build = build_pediatric(recipe, name)
+    conversion = build.conversion
+    return Model.from_documents(conversion.urdf, conversion.sidecar, check_schema=False)
