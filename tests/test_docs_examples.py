@@ -1,4 +1,4 @@
-"""The Python examples of README.md and docs/ run as written."""
+"""Every Python example of README.md and docs/*.md runs as written, each block on its own."""
 
 from __future__ import annotations
 
@@ -7,13 +7,22 @@ import re
 import pytest
 from conftest import REPO
 
-DOCS = ["README.md", "docs/statics.md", "docs/base_models.md"]
+DOCS = ["README.md", *sorted(f"docs/{p.name}" for p in (REPO / "docs").glob("*.md"))]
 
 
-@pytest.mark.parametrize("doc", DOCS)
-def test_python_examples_run(doc):
-    text = (REPO / doc).read_text()
-    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
-    assert blocks, f"{doc} has no python example"
-    namespace: dict = {}
-    exec(compile("\n".join(blocks), doc, "exec"), namespace)
+def python_blocks(doc: str) -> list[str]:
+    return re.findall(r"```python\n(.*?)```", (REPO / doc).read_text(), flags=re.S)
+
+
+BLOCKS = [(doc, i) for doc in DOCS for i, _ in enumerate(python_blocks(doc))]
+
+
+def test_the_user_facing_docs_have_examples():
+    for doc in ("README.md", "docs/statics.md", "docs/base_models.md", "docs/pediatric_models.md"):
+        assert python_blocks(doc), f"{doc} has no python example"
+
+
+@pytest.mark.parametrize(("doc", "index"), BLOCKS, ids=[f"{d}#{i}" for d, i in BLOCKS])
+def test_python_example_runs_on_its_own(doc, index):
+    block = python_blocks(doc)[index]
+    exec(compile(block, f"{doc} block {index}", "exec"), {"__name__": f"example_{index}"})
