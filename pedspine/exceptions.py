@@ -155,3 +155,42 @@ class BuildError(PedspineError):
         super().__init__(
             f"building {model}: {what} is {value!r}, expected {expected!r} within {tolerance!r}"
         )
+
+
+class SweepSpecError(PedspineError, ValueError):
+    """A sweep spec that is malformed or names an unknown knob, refused before any case runs.
+
+    Attributes:
+        key: the spec key at fault, dotted (e.g. ``"parameters.mms_N_per_cm2"``).
+        problem: what is wrong with it.
+        expected: what would have been accepted.
+        suggestions: close known names, when the key itself is unknown.
+    """
+
+    def __init__(self, key: str, problem: str, expected: str, suggestions: Iterable[str] = ()):
+        self.key = key
+        self.problem = problem
+        self.expected = expected
+        self.suggestions = list(suggestions)
+        hint = (
+            f"; did you mean {', '.join(repr(s) for s in self.suggestions)}?"
+            if self.suggestions
+            else ""
+        )
+        super().__init__(f"sweep spec key {key!r}: {problem}{hint} (expected {expected})")
+
+
+class MissingDependencyError(PedspineError, ImportError):
+    """An optional dependency a feature needs is not installed.
+
+    Attributes:
+        package: the missing package (import name).
+        feature: what needs it.
+        install: the command that installs it.
+    """
+
+    def __init__(self, package: str, feature: str, install: str):
+        self.package = package
+        self.feature = feature
+        self.install = install
+        super().__init__(f"{feature} needs {package!r}, which is not installed: {install}")

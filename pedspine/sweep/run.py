@@ -1,0 +1,154 @@
+"""Run a sweep: expand the spec, skip the cases already on disk, run the rest on an executor,
+write the records in chunks as they come back, return the whole table.
+
+``run_sweep`` is what ``pedspine sweep SPEC --out DIR`` calls. Running the same command again
+in the same folder computes only the cases whose ids are missing (an interrupted sweep
+resumes; a finished one returns its table at once).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+from .executors import make_executor
+from .placeholder import PlaceholderStandingRunner
+from .spec import Case, SweepSpec, parse_spec
+from .store import ChunkBuffer, ResultStore
+
+#: cases per batch sent to a worker, at most (more batches: finer progress and balance)
+MAX_BATCH = 16
+BATCHES_PER_WORKER = 8
+
+
+def default_case_runner():
+    """The case runner used when none is given (the placeholder until run_task exists)."""
+    return PlaceholderStandingRunner()
+
+
+def runner_name(runner) -> str:
+    """The name a runner is recorded under in the output folder."""
+    name = getattr(runner, "name", None)
+    if isinstance(name, str) and name:
+        return name
+    kind = runner if callable(runner) and hasattr(runner, "__qualname__") else type(runner)
+    return f"{kind.__module__}.{kind.__qualname__}"
+
+
+def batches_of(cases: list[Case], n_workers: int, batch_size: int | None = None) -> list:
+    """Cases grouped by model (so a worker reuses its model), cut into batches."""
+    ordered = sorted(cases, key=lambda c: repr(c.model_key))
+    size = batch_size or max(
+        1, min(MAX_BATCH, math.ceil(len(ordered) / (n_workers * BATCHES_PER_WORKER)))
+    )
+    return [ordered[i : i + size] for i in range(0, len(ordered), size)]
+
+
+def _progress(total: int, done: int, name: str, enabled: bool):
+    """A tqdm bar (rate and remaining time), or a stand-in when disabled or tqdm is missing."""
+    if enabled:
+        try:
+            from tqdm.auto import tqdm
+
+            return tqdm(total=total, initial=done, unit="case", desc=name, dynamic_ncols=True)
+        except ImportError:
+            print("pedspine sweep: no progress bar (pip install tqdm)", file=sys.stderr)
+    return _NoBar()
+
+
+class _NoBar:
+    def update(self, n: int) -> None:
+        return None
+
+    def close(self) -> None:
+        return None
+
+
+def run_sweep(
+    spec: SweepSpec | dict | str | Path,
+    out_dir: str | Path,
+    *,
+    executor: str = "process",
+    workers: int | None = None,
+    client=None,
+    scheduler: str | None = None,
+    case_runner=None,
+    progress: bool = True,
+    chunk_cases: int = 200,
+    chunk_seconds: float = 10.0,
+    batch_size: int | None = None,
+):
+    """Run every case of ``spec`` not yet in ``out_dir``; return the table of all of them.
+
+    Args:
+        spec: a :class:`SweepSpec`, a dict or a TOML path (checked before anything runs).
+        out_dir: output folder (created; Parquet chunks in ``out_dir/chunks``).
+        executor: ``"inprocess"``, ``"process"`` (default, ``workers`` processes, default all
+            cores) or ``"dask"`` (with ``client`` or ``scheduler``, an address).
+        case_runner: picklable ``runner(case) -> outputs`` (:mod:`.records`); default
+            :func:`default_case_runner`.
+        progress: show a progress bar (stderr).
+        chunk_cases, chunk_seconds: a chunk is written every so many cases or seconds.
+        batch_size: cases per task sent to a worker (default: by the number of workers).
+
+    Returns:
+        pandas.DataFrame, one row per case and output, sorted by case id and output
+        (:mod:`.store`).
+    """
+    spec = parse_spec(spec)
+    runner = case_runner if case_runner is not None else default_case_runner()
+    check = getattr(runner, "check_spec", None)
+    if check is not None:
+        check(spec)
+    cases = spec.cases()
+    store = ResultStore(out_dir, runner_name(runner))
+    done = store.done_ids()
+    todo = [c for c in cases if c.case_id not in done]
+    if todo:
+        _run(
+            todo,
+            runner,
+            store,
+            spec,
+            executor=executor,
+            workers=workers,
+            client=client,
+            scheduler=scheduler,
+            progress=progress,
+            chunk_cases=chunk_cases,
+            chunk_seconds=chunk_seconds,
+            batch_size=batch_size,
+            n_done=len(cases) - len(todo),
+        )
+    return store.read({c.case_id for c in cases})
+
+
+def _run(
+    todo,
+    runner,
+    store,
+    spec,
+    *,
+    executor,
+    workers,
+    client,
+    scheduler,
+    progress,
+    chunk_cases,
+    chunk_seconds,
+    batch_size,
+    n_done,
+) -> None:
+    bar = _progress(len(todo) + n_done, n_done, spec.name, progress)
+    buffer = ChunkBuffer(
+        store, spec.parameter_names(), max_cases=chunk_cases, max_seconds=chunk_seconds
+    )
+    try:
+        with make_executor(executor, workers=workers, client=client, scheduler=scheduler) as ex:
+            with buffer:
+                for records in ex.map_unordered(batches_of(todo, ex.n_workers, batch_size), runner):
+                    buffer.add(records)
+                    bar.update(len(records))
+    finally:
+        bar.close()

@@ -1,0 +1,181 @@
+"""Sweep results on disk: a tidy table in Parquet chunks, written as cases finish.
+
+Layout of an output folder::
+
+    sweep.json            which case runner wrote the results (another runner's are refused)
+    chunks/part-*.parquet one file per flush, each written to a temporary name then renamed
+
+One row per case and output: the case id, its inputs (``sex``, ``age_years``, ``height_m``,
+``mass_kg``, ``task``, one column per swept knob), ``output``, ``value``, ``unit``, ``status``,
+``error``, ``note`` and ``solve_time_s`` (wall time of the case in its worker, the one column
+that differs from run to run). A case with no output (an error) has one row with an empty
+``output`` and a NaN ``value``. Reading sorts by case id and output, so the table is the same
+whatever the executor, the number of workers, or how often the sweep was interrupted. Only the
+process that runs the sweep writes: workers send their records back.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from pathlib import Path
+
+from ..exceptions import MissingDependencyError, OutputPathError
+from .records import CaseRecord
+
+FORMAT = 1
+MANIFEST = "sweep.json"
+CHUNKS = "chunks"
+INPUT_COLUMNS = ("case_id", "sex", "age_years", "height_m", "mass_kg", "task")
+RESULT_COLUMNS = ("output", "value", "unit", "status", "error", "note", "solve_time_s")
+INSTALL = "pip install 'pedspine[sweep]'"
+
+
+def _pandas():
+    import pandas as pd
+
+    try:
+        import pyarrow  # noqa: F401
+    except ImportError as exc:
+        raise MissingDependencyError(
+            "pyarrow", "writing sweep results as Parquet", INSTALL
+        ) from exc
+    return pd
+
+
+def record_rows(record: CaseRecord) -> list[dict]:
+    """The tidy rows of one finished case."""
+    case = record.case
+    base = {"case_id": case.case_id, **case.inputs()}
+    for key in ("height_m", "mass_kg"):
+        base[key] = math.nan if base[key] is None else base[key]
+    tail = {
+        "status": record.status,
+        "error": record.error,
+        "note": record.note,
+        "solve_time_s": record.solve_time_s,
+    }
+    if not record.outputs:
+        return [{**base, "output": "", "value": math.nan, "unit": "", **tail}]
+    return [
+        {**base, "output": o.name, "value": o.value, "unit": o.unit, **tail} for o in record.outputs
+    ]
+
+
+class ResultStore:
+    """The output folder of a sweep (created if missing)."""
+
+    def __init__(self, out_dir: str | Path, runner_name: str):
+        self.out_dir = Path(out_dir)
+        self.chunk_dir = self.out_dir / CHUNKS
+        self.runner_name = runner_name
+        self._seq = 0
+        self._open()
+
+    def _open(self) -> None:
+        if self.out_dir.exists() and not self.out_dir.is_dir():
+            raise OutputPathError("output folder", self.out_dir, "is a file", "a folder")
+        self.chunk_dir.mkdir(parents=True, exist_ok=True)
+        for stale in self.chunk_dir.glob(".tmp-*"):  # left by a process killed mid-write
+            stale.unlink()
+        manifest = self.out_dir / MANIFEST
+        if manifest.is_file():
+            previous = json.loads(manifest.read_text(encoding="utf-8")).get("runner")
+            if previous != self.runner_name:
+                raise OutputPathError(
+                    "output folder",
+                    self.out_dir,
+                    f"holds results of case runner {previous!r}, not {self.runner_name!r}",
+                    "a new folder, or the runner that wrote it",
+                )
+        else:
+            self._atomic_text(manifest, json.dumps({"format": FORMAT, "runner": self.runner_name}))
+
+    def _atomic_text(self, path: Path, text: str) -> None:
+        tmp = path.with_name(f".tmp-{path.name}")
+        tmp.write_text(text + "\n", encoding="utf-8")
+        os.replace(tmp, path)
+
+    def chunk_files(self) -> list[Path]:
+        return sorted(self.chunk_dir.glob("part-*.parquet"))
+
+    def done_ids(self) -> set[str]:
+        """Ids of the cases already on disk (computed, failed or not)."""
+        pd = _pandas()
+        done: set[str] = set()
+        for path in self.chunk_files():
+            done.update(pd.read_parquet(path, columns=["case_id"])["case_id"])
+        return done
+
+    def write(self, records: list[CaseRecord], parameter_names: tuple[str, ...]) -> Path | None:
+        """Write finished cases as one new chunk, atomically (temporary file, fsync, rename)."""
+        if not records:
+            return None
+        pd = _pandas()
+        rows = [row for record in records for row in record_rows(record)]
+        columns = [*INPUT_COLUMNS, *parameter_names, *RESULT_COLUMNS]
+        frame = pd.DataFrame(rows, columns=columns)
+        self._seq += 1
+        name = f"part-{time.time_ns():020d}-{os.getpid()}-{self._seq:06d}.parquet"
+        tmp = self.chunk_dir / f".tmp-{name}"
+        frame.to_parquet(tmp, index=False)
+        fd = os.open(tmp, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+        final = self.chunk_dir / name
+        os.replace(tmp, final)
+        return final
+
+    def read(self, case_ids: set[str] | None = None):
+        """The results table (only ``case_ids`` if given), sorted by case id and output."""
+        pd = _pandas()
+        frames = [pd.read_parquet(p) for p in self.chunk_files()]
+        frames = [f for f in frames if len(f)]
+        if not frames:
+            return pd.DataFrame(columns=[*INPUT_COLUMNS, *RESULT_COLUMNS])
+        table = pd.concat(frames, ignore_index=True)
+        if case_ids is not None:
+            table = table[table["case_id"].isin(case_ids)]
+        table = table.drop_duplicates(subset=["case_id", "output"], keep="first")
+        return table.sort_values(["case_id", "output"], kind="stable").reset_index(drop=True)
+
+
+class ChunkBuffer:
+    """Finished cases held until ``max_cases`` of them or ``max_seconds`` since the last write,
+    then written as one chunk; whatever is held is written on exit, also on an exception
+    (Ctrl-C, SIGTERM through the CLI)."""
+
+    def __init__(
+        self,
+        store: ResultStore,
+        parameter_names: tuple[str, ...],
+        *,
+        max_cases: int = 200,
+        max_seconds: float = 10.0,
+    ):
+        self.store = store
+        self.parameter_names = parameter_names
+        self.max_cases = max_cases
+        self.max_seconds = max_seconds
+        self._held: list[CaseRecord] = []
+        self._last = time.monotonic()
+
+    def add(self, records: list[CaseRecord]) -> None:
+        self._held.extend(records)
+        if len(self._held) >= self.max_cases or time.monotonic() - self._last >= self.max_seconds:
+            self.flush()
+
+    def flush(self) -> None:
+        self.store.write(self._held, self.parameter_names)
+        self._held = []
+        self._last = time.monotonic()
+
+    def __enter__(self) -> ChunkBuffer:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.flush()
