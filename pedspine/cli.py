@@ -25,6 +25,22 @@ def _import_osim(args: argparse.Namespace) -> int:
     return 0
 
 
+def _sweep(args: argparse.Namespace) -> int:
+    """``pedspine sweep``: SIGTERM and Ctrl-C stop it after writing what has finished."""
+    import signal
+
+    from .sweep.cli import run_from_args
+
+    def stop(signum, frame):
+        raise KeyboardInterrupt(signal.Signals(signum).name)
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    try:
+        return run_from_args(args)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pedspine", description=DESCRIPTION)
     parser.add_argument("--version", action="version", version=f"pedspine {__version__}")
@@ -51,6 +67,9 @@ def build_parser() -> argparse.ArgumentParser:
         "least-squares slope over the range (default) or tangent at the default pose",
     )
     p.set_defaults(func=_import_osim)
+    from .sweep.cli import add_sweep_parser
+
+    add_sweep_parser(sub).set_defaults(func=_sweep)
     return parser
 
 

@@ -11,6 +11,7 @@ models), :mod:`.executors` (in-process, process pool, Dask), :mod:`.store` (Parq
 from .records import CaseOutputs, Output
 from .run import default_case_runner, run_sweep
 from .spec import Case, SweepSpec, parse_spec
+from .store import read_results
 
 __all__ = [
     "Case",
@@ -19,5 +20,6 @@ __all__ = [
     "SweepSpec",
     "default_case_runner",
     "parse_spec",
+    "read_results",
     "run_sweep",
 ]

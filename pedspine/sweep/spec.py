@@ -58,6 +58,15 @@ class Case:
     task: str
     parameters: tuple[tuple[str, float], ...] = ()  # sorted by knob name
 
+    def __post_init__(self) -> None:
+        # numbers as floats and parameters sorted, so that equal inputs hash equally
+        for name in ("age_years", "height_m", "mass_kg"):
+            value = getattr(self, name)
+            if value is not None:
+                object.__setattr__(self, name, float(value))
+        params = tuple(sorted((str(n), float(v)) for n, v in dict(self.parameters).items()))
+        object.__setattr__(self, "parameters", params)
+
     def inputs(self) -> dict[str, object]:
         """The inputs as a flat dict (parameter names as keys), in a fixed key order."""
         base = {

@@ -179,3 +179,17 @@ class ChunkBuffer:
 
     def __exit__(self, *exc) -> None:
         self.flush()
+
+
+def read_results(out_dir: str | Path):
+    """The whole results table of an output folder (every case on disk), sorted."""
+    out_dir = Path(out_dir)
+    if not (out_dir / MANIFEST).is_file():
+        raise OutputPathError(
+            "output folder",
+            out_dir,
+            "holds no sweep results",
+            f"a folder with {MANIFEST}, written by run_sweep",
+        )
+    runner = json.loads((out_dir / MANIFEST).read_text(encoding="utf-8")).get("runner")
+    return ResultStore(out_dir, runner).read()

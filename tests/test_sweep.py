@@ -1,0 +1,484 @@
+"""pedspine.sweep: specs and knobs refused before anything runs, seeds that reproduce, the same
+table from every executor, resume after a kill, failing cases recorded."""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pandas as pd
+import pytest
+import sweep_runners
+from conftest import REPO
+from scipy import stats
+
+from pedspine import anatomy, cli
+from pedspine.exceptions import MissingDependencyError, OutputPathError, SweepSpecError
+from pedspine.sweep import cache, knobs, parse_spec, read_results, run_sweep
+from pedspine.sweep.spec import Case
+
+HAVE_DASK = importlib.util.find_spec("distributed") is not None
+DASK_REASON = "dask.distributed is not installed: pip install '.[test]' (or '.[sweep]')"
+TESTS = REPO / "tests"
+
+BASE = {"sexes": ["male", "female"], "ages_years": [6, 10.5], "tasks": ["standing"]}
+
+
+def spec_with(**extra) -> dict:
+    return {**BASE, **extra}
+
+
+def stable(table: pd.DataFrame) -> pd.DataFrame:
+    """The table without its one run-dependent column."""
+    return table.drop(columns=["solve_time_s"])
+
+
+# --- spec and knobs ------------------------------------------------------------------------
+
+
+def test_grid_expands_to_the_cartesian_product_with_stable_ids():
+    spec = parse_spec(spec_with(parameters={"load_scale": [0.5, 1.0, 2.0], "csa_scale.ES": 1.2}))
+    cases = spec.cases()
+    assert len(cases) == spec.n_cases == 2 * 2 * 3
+    assert len({c.case_id for c in cases}) == 12
+    first = cases[0]
+    assert (first.sex, first.age_years, first.task) == ("male", 6.0, "standing")
+    assert dict(first.parameters) == {"csa_scale.ES": 1.2, "load_scale": 0.5}
+    # an id depends on the inputs only: the same case in another spec, ints or floats
+    again = Case("male", 6, None, None, "standing", (("csa_scale.ES", 1.2), ("load_scale", 0.5)))
+    assert again.case_id == first.case_id
+    # ids are on disk, so their recipe is fixed: SHA-256 of the inputs' sorted compact JSON
+    text = (
+        '{"age_years":6.0,"csa_scale.ES":1.2,"height_m":null,"load_scale":0.5,'
+        '"mass_kg":null,"sex":"male","task":"standing"}'
+    )
+    assert first.case_id == hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+@pytest.mark.parametrize(
+    ("spec", "key", "suggestion"),
+    [
+        (spec_with(parameters={"mms_N_per_cm": [90]}), "parameters.mms_N_per_cm", "mms_N_per_cm2"),
+        (spec_with(parameters={"csa_scale.EZ": [1.1]}), "parameters.csa_scale.EZ", "csa_scale.ES"),
+        ({"sexes": ["male"], "ages": [6], "tasks": ["standing"]}, "ages", "ages_years"),
+        (spec_with(sexes=["mael"]), "sexes", "male"),
+        (
+            spec_with(parameters={"load_scale": {"distribution": "normal", "mean": 1, "sdd": 0.1}}),
+            "parameters.load_scale.sdd",
+            "sd",
+        ),
+        (
+            spec_with(
+                parameters={"load_scale": {"distribution": "uniform", "low": 0, "high": 2}},
+                sampling={"method": "monte_carl", "samples": 3, "seed": 1},
+            ),
+            "sampling.method",
+            "monte_carlo",
+        ),
+    ],
+)
+def test_unknown_names_are_refused_with_the_key_and_close_names(spec, key, suggestion):
+    with pytest.raises(SweepSpecError, match="did you mean") as info:
+        parse_spec(spec)
+    assert info.value.key == key
+    assert suggestion in info.value.suggestions
+
+
+@pytest.mark.parametrize(
+    ("spec", "key"),
+    [
+        ({"sexes": ["male"], "tasks": ["standing"]}, "ages_years"),
+        (spec_with(ages_years=[6, -1]), "ages_years[1]"),
+        (spec_with(ages_years=[6, 6]), "ages_years"),
+        (spec_with(ages_years=[]), "ages_years"),
+        (spec_with(parameters={"load_scale": [1, "a"]}), "parameters.load_scale[1]"),
+        (spec_with(parameters={"load_scale": [11.0]}), "parameters.load_scale"),  # out of range
+        (
+            spec_with(parameters={"load_scale": {"distribution": "normal", "mean": 1, "sd": 0.5}}),
+            "sampling",
+        ),  # a distribution needs a seeded sampling table
+        (spec_with(sampling={"method": "monte_carlo", "samples": 3, "seed": 1}), "sampling"),
+        (
+            spec_with(
+                parameters={"mms_N_per_cm2": {"distribution": "normal", "mean": 100, "sd": 80}},
+                sampling={"method": "monte_carlo", "samples": 200, "seed": 1},
+            ),
+            "parameters.mms_N_per_cm2",
+        ),  # draws below the knob's range: truncate with low/high
+        (
+            spec_with(
+                parameters={"load_scale": {"distribution": "uniform", "low": 2, "high": 1}},
+                sampling={"method": "monte_carlo", "samples": 3, "seed": 1},
+            ),
+            "parameters.load_scale.high",
+        ),
+        (
+            spec_with(
+                parameters={
+                    "load_scale": {"distribution": "lognormal", "median": 1, "sigma_log": 0.1}
+                },
+                sampling={"method": "monte_carlo", "samples": 0, "seed": 1},
+            ),
+            "sampling.samples",
+        ),
+    ],
+)
+def test_malformed_specs_name_the_key(spec, key):
+    with pytest.raises(SweepSpecError) as info:
+        parse_spec(spec)
+    assert info.value.key == key, str(info.value)
+    assert repr(key) in str(info.value)
+
+
+def test_unknown_knob_is_refused_before_any_case_runs(tmp_path):
+    sweep_runners.CALLS.clear()
+    out = tmp_path / "never"
+    spec = spec_with(parameters={"load_scale": [1.0], "mms_N_per_cm": [90]})
+    with pytest.raises(SweepSpecError, match="mms_N_per_cm2"):
+        run_sweep(spec, out, executor="inprocess", case_runner=sweep_runners.Arithmetic())
+    assert sweep_runners.CALLS == []
+    assert not out.exists()
+
+
+def test_the_placeholder_refuses_what_it_cannot_run_before_any_case(tmp_path):
+    with pytest.raises(SweepSpecError, match=r"alignment_offset_deg\.L4_L5"):
+        run_sweep(
+            spec_with(parameters={"alignment_offset_deg.L4_L5": [5.0]}),
+            tmp_path / "a",
+            executor="inprocess",
+            progress=False,
+        )
+    with pytest.raises(SweepSpecError, match="'lifting'"):
+        run_sweep(
+            spec_with(tasks=["lifting"]), tmp_path / "b", executor="inprocess", progress=False
+        )
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+
+
+def test_knob_registry_matches_the_models():
+    registry = knobs.knobs()
+    groups = {n.split(".", 1)[1] for n in knobs.knobs_of_kind("model_strength") if "." in n}
+    assert groups == set(anatomy.muscle_groups())
+    from pedspine import Model
+
+    joints = {j for j in Model.shipped("adult_female").pin_model.names}
+    for name in knobs.knobs_of_kind("model_geometry"):
+        level = name.split(".", 1)[1]
+        assert f"{level}_IVDjnt_rotation1" in joints, name
+    assert registry["mms_N_per_cm2"].default == 100.0  # Schmid et al. 2020, §2.2.2
+    for k in registry.values():
+        assert k.kind in knobs.KINDS and k.low <= k.default <= k.high, k
+    from pedspine import data
+
+    assert all(str(r["source"]).strip() for r in data.load_table("sweep_knobs"))
+
+
+# --- sampling --------------------------------------------------------------------------------
+
+
+def mms_spec(method: str, seed: int, samples: int = 40) -> dict:
+    dist = {"distribution": "normal", "mean": 100, "sd": 20, "low": 50, "high": 150}
+    return {
+        "sexes": ["female"],
+        "ages_years": [8],
+        "tasks": ["standing"],
+        "parameters": {
+            "mms_N_per_cm2": dist,
+            "load_scale": {"distribution": "uniform", "low": 0.5, "high": 2.0},
+        },
+        "sampling": {"method": method, "samples": samples, "seed": seed},
+    }
+
+
+def draws(spec: dict, name: str) -> np.ndarray:
+    return np.array([c.parameter(name) for c in parse_spec(spec).cases()])
+
+
+@pytest.mark.parametrize("method", ["monte_carlo", "latin_hypercube"])
+def test_seeds_reproduce_and_differ(method):
+    a = draws(mms_spec(method, 7), "mms_N_per_cm2")
+    assert np.array_equal(a, draws(mms_spec(method, 7), "mms_N_per_cm2"))
+    assert not np.array_equal(a, draws(mms_spec(method, 8), "mms_N_per_cm2"))
+    assert np.all((a >= 50) & (a <= 150))  # truncated to [low, high]
+    ids = [c.case_id for c in parse_spec(mms_spec(method, 7)).cases()]
+    assert ids == [c.case_id for c in parse_spec(mms_spec(method, 7)).cases()]
+
+
+def test_latin_hypercube_puts_one_sample_in_each_stratum():
+    n = 40
+    u = stats.uniform(0.5, 1.5).cdf(draws(mms_spec("latin_hypercube", 3, n), "load_scale"))
+    assert sorted(np.floor(u * n).astype(int)) == list(range(n))
+    # the truncated normal: its own CDF on [50, 150] is uniform per stratum as well
+    norm = stats.norm(100, 20)
+    x = draws(mms_spec("latin_hypercube", 3, n), "mms_N_per_cm2")
+    v = (norm.cdf(x) - norm.cdf(50)) / (norm.cdf(150) - norm.cdf(50))
+    assert sorted(np.floor(v * n).astype(int)) == list(range(n))
+
+
+def test_monte_carlo_draws_follow_the_distribution():
+    x = draws(mms_spec("monte_carlo", 11, 2000), "mms_N_per_cm2")
+    # truncated at +-2.5 sd: mean 100 by symmetry, sd 20 x 0.9... (scipy truncnorm)
+    expected = stats.truncnorm(-2.5, 2.5, loc=100, scale=20)
+    assert abs(x.mean() - expected.mean()) < 4 * expected.std() / np.sqrt(len(x))
+    assert stats.kstest(x, expected.cdf).pvalue > 0.001
+
+
+# --- executors: the same table ---------------------------------------------------------------
+
+SMALL = spec_with(
+    sexes=["male", "female"],
+    ages_years=[7.5],
+    parameters={
+        "load_scale": [0.5, 2.0],
+        "mms_N_per_cm2": {"distribution": "uniform", "low": 80, "high": 120},
+    },
+    sampling={"method": "latin_hypercube", "samples": 2, "seed": 5},
+)
+
+
+@pytest.fixture(scope="module")
+def inprocess_table(tmp_path_factory):
+    return run_sweep(SMALL, tmp_path_factory.mktemp("inproc"), executor="inprocess", progress=False)
+
+
+def test_default_runner_gives_spinal_loads(inprocess_table):
+    t = inprocess_table
+    assert set(t["status"]) == {"ok"}, t[["status", "note"]].drop_duplicates()
+    assert len(t) == 8 * 6 and t["case_id"].nunique() == 8
+    assert t["note"].str.contains("age ignored: shipped adult_").all()
+    comp = t[t["output"] == "L5/S1.compression_N"]
+    weight = t[t["output"] == "body_weight_N"].set_index("case_id")["value"]
+    per_bw = comp.set_index("case_id")["value"] / weight
+    assert ((per_bw > 0.5) & (per_bw < 3)).all(), per_bw  # standing: about one body weight
+    # 5 kg x load_scale behind T6: more load, more compression, same subject and strength
+    by = comp.set_index(["sex", "mms_N_per_cm2", "load_scale"])["value"].unstack()
+    assert (by[2.0] > by[0.5]).all()
+    assert (comp["unit"] == "N").all()
+
+
+def test_process_pool_gives_the_same_table(inprocess_table, tmp_path):
+    table = run_sweep(SMALL, tmp_path, executor="process", workers=2, progress=False)
+    pd.testing.assert_frame_equal(stable(table), stable(inprocess_table), check_exact=True)
+
+
+@pytest.mark.skipif(not HAVE_DASK, reason=DASK_REASON)
+def test_dask_local_cluster_gives_the_same_table(inprocess_table, tmp_path):
+    from dask.distributed import Client, LocalCluster
+
+    with (
+        LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None
+        ) as cluster,
+        Client(cluster) as client,
+    ):
+        table = run_sweep(SMALL, tmp_path, client=client, progress=False)
+        assert client.status == "running"  # a client given from Python stays open
+    pd.testing.assert_frame_equal(stable(table), stable(inprocess_table), check_exact=True)
+
+
+def test_each_worker_builds_each_model_once(tmp_path):
+    spec = spec_with(sexes=["male"], ages_years=[6, 9], parameters={"load_scale": [0.5, 1, 1.5]})
+    spec["parameters"]["csa_scale.ES"] = [0.8, 1.0, 1.2, 1.4]  # 2 models x 12 cases each
+    table = run_sweep(
+        spec,
+        tmp_path,
+        executor="process",
+        workers=2,
+        batch_size=2,
+        case_runner=sweep_runners.CacheProbe(),
+        progress=False,
+    )
+    wide = table.pivot(index="case_id", columns="output", values="value")
+    assert len(wide) == 24
+    builds_per_worker = wide.groupby("pid")["builds"].max()
+    assert (builds_per_worker <= 2).all(), builds_per_worker  # 2 model keys, 12 batches
+
+
+def test_missing_dask_names_the_install(monkeypatch, tmp_path):
+    monkeypatch.setitem(sys.modules, "dask", None)
+    with pytest.raises(MissingDependencyError, match=r"pip install 'pedspine\[sweep\]'"):
+        run_sweep(
+            spec_with(),
+            tmp_path,
+            scheduler="tcp://127.0.0.1:1",
+            case_runner=sweep_runners.Arithmetic(),
+            progress=False,
+        )
+
+
+# --- failures and resume ---------------------------------------------------------------------
+
+
+def test_a_failing_case_is_recorded_and_the_sweep_goes_on(tmp_path):
+    spec = spec_with(parameters={"load_scale": [0.5, 1.0, 2.0]})
+    table = run_sweep(
+        spec,
+        tmp_path,
+        executor="inprocess",
+        case_runner=sweep_runners.FailsAboveOne(),
+        progress=False,
+    )
+    failed = table[table["status"] == "error"]
+    assert len(failed) == 4 and (failed["load_scale"] == 2.0).all()
+    assert failed["error"].str.startswith("InvalidValueError: load_scale = 2.0").all()
+    assert failed["output"].eq("").all() and failed["value"].isna().all()
+    ok = table[table["status"] == "ok"]
+    assert len(ok) == 8 * 2 and ok["error"].eq("").all()
+    product = ok[ok["output"] == "product"]
+    assert np.allclose(product["value"], product["age_years"] * product["load_scale"])
+    # failed cases are on disk: the same command does not run them again
+    sweep_runners.CALLS.clear()
+    again = run_sweep(
+        spec,
+        tmp_path,
+        executor="inprocess",
+        case_runner=sweep_runners.FailsAboveOne(),
+        progress=False,
+    )
+    assert sweep_runners.CALLS == []
+    pd.testing.assert_frame_equal(again, table)
+
+
+def test_resume_computes_only_the_missing_cases(tmp_path):
+    runner = sweep_runners.Arithmetic()
+    small = spec_with(ages_years=[6], parameters={"load_scale": [1.0, 2.0]})
+    big = spec_with(ages_years=[6, 10.5], parameters={"load_scale": [1.0, 2.0]})
+    run_sweep(small, tmp_path / "r", executor="inprocess", case_runner=runner, progress=False)
+    sweep_runners.CALLS.clear()
+    resumed = run_sweep(
+        big, tmp_path / "r", executor="inprocess", case_runner=runner, progress=False
+    )
+    assert len(sweep_runners.CALLS) == 4  # the 10.5-year-olds only
+    fresh = run_sweep(big, tmp_path / "f", executor="inprocess", case_runner=runner, progress=False)
+    pd.testing.assert_frame_equal(stable(resumed), stable(fresh), check_exact=True)
+    assert len(read_results(tmp_path / "r")) == len(fresh)
+
+
+def test_another_runners_folder_is_refused(tmp_path):
+    run_sweep(
+        spec_with(),
+        tmp_path,
+        executor="inprocess",
+        case_runner=sweep_runners.Arithmetic(),
+        progress=False,
+    )
+    with pytest.raises(OutputPathError, match="FailsAboveOne"):
+        run_sweep(
+            spec_with(),
+            tmp_path,
+            executor="inprocess",
+            case_runner=sweep_runners.FailsAboveOne(),
+            progress=False,
+        )
+
+
+def test_half_written_chunks_are_ignored_and_cleaned(tmp_path):
+    runner = sweep_runners.Arithmetic()
+    table = run_sweep(
+        spec_with(), tmp_path, executor="inprocess", case_runner=runner, progress=False
+    )
+    junk = tmp_path / "chunks" / ".tmp-part-0-0-000001.parquet"
+    junk.write_bytes(b"PAR1 half a file")
+    again = run_sweep(
+        spec_with(), tmp_path, executor="inprocess", case_runner=runner, progress=False
+    )
+    pd.testing.assert_frame_equal(again, table)
+    assert not junk.exists()
+
+
+KILL_SPEC = """
+name = "kill-test"
+sexes = ["male", "female"]
+ages_years = [6, 7, 8, 9, 10]
+tasks = ["standing"]
+[parameters]
+load_scale = [0.5, 1.0, 1.5, 2.0]
+"""
+
+
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGKILL], ids=["SIGTERM", "SIGKILL"])
+def test_a_killed_cli_sweep_resumes_to_the_same_table(tmp_path, signum):
+    spec = tmp_path / "spec.toml"
+    spec.write_text(KILL_SPEC)
+    out = tmp_path / "out"
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join([str(REPO), str(TESTS)]),
+        "SWEEP_TEST_DELAY_S": "0.05",
+    }
+    command = [
+        sys.executable,
+        "-m",
+        "pedspine",
+        "sweep",
+        str(spec),
+        "--out",
+        str(out),
+        "--executor",
+        "inprocess",
+        "--runner",
+        "sweep_runners:Arithmetic",
+        "--chunk-cases",
+        "3",
+        "--no-progress",
+    ]
+    proc = subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 60
+    while not list((out / "chunks").glob("part-*.parquet")):
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "no chunk written within 60 s"
+        time.sleep(0.02)
+    proc.send_signal(signum)
+    _, err = proc.communicate(timeout=60)
+    if signum == signal.SIGTERM:
+        assert proc.returncode == 130, err
+        assert b"run the same command to resume" in err
+    else:
+        assert proc.returncode == -signal.SIGKILL
+    runner = sweep_runners.Arithmetic()
+    n_total = parse_spec(spec).n_cases
+    n_done = read_results(out)["case_id"].nunique()
+    assert 0 < n_done < n_total, "the sweep was not stopped mid-way"
+    sweep_runners.CALLS.clear()
+    resumed = run_sweep(spec, out, executor="inprocess", case_runner=runner, progress=False)
+    assert len(sweep_runners.CALLS) == n_total - n_done
+    fresh = run_sweep(
+        spec, tmp_path / "fresh", executor="inprocess", case_runner=runner, progress=False
+    )
+    pd.testing.assert_frame_equal(stable(resumed), stable(fresh), check_exact=True)
+
+
+def test_cli_refuses_an_unknown_knob(tmp_path, capsys):
+    spec = tmp_path / "bad.toml"
+    spec.write_text(KILL_SPEC.replace("load_scale", "load_scael"))
+    assert cli.main(["sweep", str(spec), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "sweep spec key 'parameters.load_scael'" in err and "'load_scale'" in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_cli_runs_the_default_runner(tmp_path, capsys):
+    spec = tmp_path / "s.toml"
+    spec.write_text('sexes = ["female"]\nages_years = [12.25]\ntasks = ["standing"]\n')
+    code = cli.main(
+        [
+            "sweep",
+            str(spec),
+            "--out",
+            str(tmp_path / "o"),
+            "--executor",
+            "inprocess",
+            "--no-progress",
+        ]
+    )
+    assert code == 0
+    assert "1 cases (1 ok)" in capsys.readouterr().out
+    table = read_results(tmp_path / "o")
+    assert set(table["output"]) >= {"L4/L5.compression_N", "L5/S1.compression_N"}
+    cache.clear()
