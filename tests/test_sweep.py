@@ -482,3 +482,29 @@ def test_cli_runs_the_default_runner(tmp_path, capsys):
     table = read_results(tmp_path / "o")
     assert set(table["output"]) >= {"L4/L5.compression_N", "L5/S1.compression_N"}
     cache.clear()
+
+
+# --- strength knobs --------------------------------------------------------------------------
+
+
+def test_strength_multipliers_per_fascicle():
+    from pedspine.sweep.strength import strength_multipliers
+
+    groups = np.array(["ES", "MF", "lower_limb", "neck", ""], dtype=object)
+    scale = strength_multipliers({"mms_N_per_cm2": 80.0, "csa_scale.ES": 1.5}, groups)
+    # mms 80 of the default 100 on trunk fascicles; ES also x 1.5; limbs, neck, unknown: 1
+    assert np.allclose(scale, [1.2, 0.8, 1.0, 1.0, 1.0])
+
+
+def test_the_placeholder_applies_strength_knobs(tmp_path):
+    spec = {
+        "sexes": ["male"],
+        "ages_years": [10],
+        "tasks": ["standing"],
+        "parameters": {"mms_N_per_cm2": [60.0, 140.0], "load_scale": 2.0},
+    }
+    table = run_sweep(spec, tmp_path, executor="inprocess", progress=False)
+    act = table[table["output"] == "max_activation"].set_index("mms_N_per_cm2")["value"]
+    assert act[60.0] > act[140.0]  # weaker trunk muscles work closer to their maximum
+    weight = table[table["output"] == "body_weight_N"]["value"]
+    assert weight.nunique() == 1  # strength changes no mass

@@ -29,19 +29,18 @@ import importlib
 
 import numpy as np
 
-from .. import anatomy
-from ..exceptions import SweepSpecError, UnknownNameError
+from ..exceptions import SweepSpecError
 from . import cache
-from .knobs import knob, knobs_of_kind
+from .knobs import knobs_of_kind
 from .records import CaseOutputs, Output
 from .spec import Case, SweepSpec
+from .strength import fascicle_groups, strength_multipliers
 
 TASKS = ("standing",)
 BACK_LOAD_KG = 5.0  # docs/statics.md worked example
 BACK_LOAD_BODY = "thoracic6"
 BACK_LOAD_POINT_M = (-0.15, 0.0, 0.0)
 LEVELS = ("L4/L5", "L5/S1")
-NON_TRUNK_GROUPS = ("neck", "upper_limb", "lower_limb")
 FLOOR = (("heel", (0.0, -0.02, 0.0)), ("toe", (0.18, -0.02, 0.0)))
 
 
@@ -84,24 +83,11 @@ class _Solver:
         self.so = StaticOptimization(model, point_actuators=floor)
         self.q = model.pose()
         self.base_f0_N = self.so.capacity.f0_N.copy()
-        self.groups = np.array([_group(n) for n in self.so.capacity.names])
+        self.groups = fascicle_groups(self.so.capacity.names)
 
     def multipliers(self, case: Case) -> np.ndarray:
         """Per-fascicle max-force multipliers of the case's strength knobs."""
-        scale = np.ones(len(self.base_f0_N))
-        for name, value in case.knob_values("model_strength").items():
-            if name == "mms_N_per_cm2":
-                scale[~np.isin(self.groups, NON_TRUNK_GROUPS)] *= value / knob(name).default
-            else:
-                scale[self.groups == name.split(".", 1)[1]] *= value
-        return scale
-
-
-def _group(muscle: str) -> str:
-    try:
-        return anatomy.muscle_group(muscle)
-    except UnknownNameError:
-        return ""
+        return strength_multipliers(case.knob_values("model_strength"), self.groups)
 
 
 class PlaceholderStandingRunner:
