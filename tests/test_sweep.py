@@ -508,3 +508,12 @@ def test_the_placeholder_applies_strength_knobs(tmp_path):
     assert act[60.0] > act[140.0]  # weaker trunk muscles work closer to their maximum
     weight = table[table["output"] == "body_weight_N"]["value"]
     assert weight.nunique() == 1  # strength changes no mass
+
+
+def test_the_docs_example_runs():
+    import re
+
+    text = (REPO / "docs" / "sweep.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    assert blocks, "docs/sweep.md has no python example"
+    exec(compile("\n".join(blocks), "docs/sweep.md", "exec"), {})

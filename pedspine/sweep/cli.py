@@ -88,7 +88,7 @@ def run_from_args(args: argparse.Namespace) -> int:
         )
     except KeyboardInterrupt as exc:
         print(
-            f"pedspine sweep: interrupted ({exc or 'SIGINT'}); finished cases are in "
+            f"pedspine sweep: interrupted ({str(exc) or 'SIGINT'}); finished cases are in "
             f"{args.out}: run the same command to resume",
             file=sys.stderr,
         )
