@@ -8,7 +8,8 @@ the paper's value, sd 20 truncated to [50, 150]; the spread is illustrative). Un
 
 For each number of workers it prints the end-to-end rate (all cases / wall time, pool start and
 model loads included) and the steady rate (cases finished between the moment every worker has
-finished its first case and the last case, over that window), and the parallel efficiency
+finished its first case and the last case, over that window: the pool start and each worker's
+first model load are left out, its later model loads are not), and the parallel efficiency
 ``rate(2) / (2 x rate(1))`` of both.
 
     python scripts/bench_sweep.py              # small: 26 models x 8 samples = 208 cases
