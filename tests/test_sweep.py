@@ -517,3 +517,25 @@ def test_the_docs_example_runs():
     blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
     assert blocks, "docs/sweep.md has no python example"
     exec(compile("\n".join(blocks), "docs/sweep.md", "exec"), {})
+
+
+@pytest.mark.parametrize(
+    ("options", "match"),
+    [
+        ({"executor": "dask"}, "scheduler address"),
+        ({"executor": "threads"}, "inprocess"),
+        ({"executor": "process", "workers": 0}, "integer >= 1"),
+    ],
+)
+def test_a_bad_executor_is_refused_before_the_folder_is_made(tmp_path, options, match):
+    from pedspine.exceptions import InvalidValueError
+
+    with pytest.raises(InvalidValueError, match=match):
+        run_sweep(
+            spec_with(),
+            tmp_path / "o",
+            case_runner=sweep_runners.Arithmetic(),
+            progress=False,
+            **options,
+        )
+    assert not (tmp_path / "o").exists()

@@ -102,53 +102,26 @@ def run_sweep(
     if check is not None:
         check(spec)
     cases = spec.cases()
-    store = ResultStore(out_dir, runner_name(runner))
-    done = store.done_ids()
-    todo = [c for c in cases if c.case_id not in done]
-    if todo:
-        _run(
-            todo,
-            runner,
-            store,
-            spec,
-            executor=executor,
-            workers=workers,
-            client=client,
-            scheduler=scheduler,
-            progress=progress,
-            chunk_cases=chunk_cases,
-            chunk_seconds=chunk_seconds,
-            batch_size=batch_size,
-            n_done=len(cases) - len(todo),
-        )
+    ex = make_executor(executor, workers=workers, client=client, scheduler=scheduler)
+    with ex:  # workers start on the first batch; a Dask client made here is closed on exit
+        store = ResultStore(out_dir, runner_name(runner))
+        done = store.done_ids()
+        todo = [c for c in cases if c.case_id not in done]
+        if todo:
+            bar = _progress(len(cases), len(cases) - len(todo), spec.name, progress)
+            buffer = ChunkBuffer(
+                store, spec.parameter_names(), max_cases=chunk_cases, max_seconds=chunk_seconds
+            )
+            try:
+                _run(ex, batches_of(todo, ex.n_workers, batch_size), runner, buffer, bar)
+            finally:
+                bar.close()
     return store.read({c.case_id for c in cases})
 
 
-def _run(
-    todo,
-    runner,
-    store,
-    spec,
-    *,
-    executor,
-    workers,
-    client,
-    scheduler,
-    progress,
-    chunk_cases,
-    chunk_seconds,
-    batch_size,
-    n_done,
-) -> None:
-    bar = _progress(len(todo) + n_done, n_done, spec.name, progress)
-    buffer = ChunkBuffer(
-        store, spec.parameter_names(), max_cases=chunk_cases, max_seconds=chunk_seconds
-    )
-    try:
-        with make_executor(executor, workers=workers, client=client, scheduler=scheduler) as ex:
-            with buffer:
-                for records in ex.map_unordered(batches_of(todo, ex.n_workers, batch_size), runner):
-                    buffer.add(records)
-                    bar.update(len(records))
-    finally:
-        bar.close()
+def _run(ex, batches, runner, buffer, bar) -> None:
+    """Run the batches on the executor; write what finished also when interrupted."""
+    with buffer:
+        for records in ex.map_unordered(batches, runner):
+            buffer.add(records)
+            bar.update(len(records))
