@@ -167,8 +167,30 @@ def _add_build_models(sub) -> None:
     p.set_defaults(func=_build_models)
 
 
+def _sweep(args: argparse.Namespace) -> int:
+    """``pedspine sweep``: SIGTERM and Ctrl-C stop it after writing what has finished."""
+    import signal
+
+    from .sweep.cli import run_from_args
+
+    def stop(signum, frame):
+        raise KeyboardInterrupt(signal.Signals(signum).name)
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    try:
+        return run_from_args(args)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _add_sweep(sub) -> None:
+    from .sweep.cli import add_sweep_parser
+
+    add_sweep_parser(sub).set_defaults(func=_sweep)
+
+
 #: One function per subcommand, each adding its parser to the subparsers.
-SUBCOMMANDS = (_add_import_osim, _add_stand, _add_models, _add_build_models)
+SUBCOMMANDS = (_add_import_osim, _add_stand, _add_models, _add_build_models, _add_sweep)
 
 
 def build_parser() -> argparse.ArgumentParser:
