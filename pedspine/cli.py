@@ -25,6 +25,12 @@ def _import_osim(args: argparse.Namespace) -> int:
     return 0
 
 
+def _view(args: argparse.Namespace) -> int:
+    from .viewer.command import run
+
+    return run(args)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pedspine", description=DESCRIPTION)
     parser.add_argument("--version", action="version", version=f"pedspine {__version__}")
@@ -51,6 +57,16 @@ def build_parser() -> argparse.ArgumentParser:
         "least-squares slope over the range (default) or tangent at the default pose",
     )
     p.set_defaults(func=_import_osim)
+    from .viewer.command import add_arguments as add_view_arguments
+
+    p = sub.add_parser(
+        "view",
+        help="show a model, its muscles, loads and spinal compression (meshcat)",
+        description="Show a model at a pose in the live meshcat viewer, or write a "
+        "self-contained static HTML page (--html). Needs pip install 'pedspine[viewer]'.",
+    )
+    add_view_arguments(p)
+    p.set_defaults(func=_view)
     return parser
 
 

@@ -1,0 +1,149 @@
+"""``pedspine view``: the viewer from the command line.
+
+``pedspine view --model adult_male --pose L3_L4_FE=-10 --solve --html out.html`` writes a
+static page; without ``--html`` it opens the live meshcat viewer and waits (Ctrl-C). Models
+are shipped names (``--model``) or, once :mod:`pedspine.models` exists, pediatric models
+(``--sex``, ``--age``). ``--task`` runs a task of :mod:`pedspine.tasks` (when it exists) and
+shows its solution. Arguments are checked (model, coordinates, ranges) before anything is
+drawn; errors are pedspine errors, which the CLI prints as one line with exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+from pathlib import Path
+
+from ..exceptions import InvalidValueError
+from ..model import Model
+from .errors import NotAvailableError
+
+#: Heel and toe of each foot on the paper's 10 kN point actuators (docs/statics.md), in the
+#: calcaneus frame (m); the floor of ``--solve``.
+FLOOR_POINTS_M = (("heel", (0.0, -0.02, 0.0)), ("toe", (0.18, -0.02, 0.0)))
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    which = p.add_argument_group("model (one of)")
+    which.add_argument(
+        "--model",
+        help="a shipped model, e.g. adult_male, adult_female, "
+        "cyclistFullBodyMuscle, gait2354_simbody",
+    )
+    which.add_argument("--sex", choices=["female", "male"], help="pediatric model: sex")
+    which.add_argument("--age", type=float, help="pediatric model: age (years)")
+    p.add_argument(
+        "--pose",
+        nargs="*",
+        default=[],
+        metavar="COORD=VALUE",
+        help="coordinate values in degrees (m for translations), e.g. "
+        "L3_L4_FE=-10 hip_flexion_r=30",
+    )
+    p.add_argument("--task", help="run a task (pedspine.tasks) and show its solution")
+    p.add_argument(
+        "--solve",
+        action="store_true",
+        help="solve relaxed standing on heel and "
+        "toe point actuators and colour muscles by activation",
+    )
+    p.add_argument(
+        "--html", help="write a self-contained static page here instead of opening the live viewer"
+    )
+    p.add_argument(
+        "--no-browser",
+        action="store_true",
+        help="live viewer: print its URL without opening a browser",
+    )
+
+
+def optional(module: str, names: tuple[str, ...], feature: str):
+    """Attributes ``names`` of a pedspine module that may not exist yet, or
+    NotAvailableError naming the feature."""
+    needs = f"it needs {module}." + ", ".join(names)
+    try:
+        mod = importlib.import_module(module)
+    except ModuleNotFoundError as exc:
+        if exc.name != module:  # the module exists but something it imports is missing
+            raise
+        raise NotAvailableError(feature, "are not available yet in this pedspine", needs) from None
+    missing = [n for n in names if not hasattr(mod, n)]
+    if missing:
+        raise NotAvailableError(
+            feature, f"are not available yet ({module} lacks {', '.join(missing)})", needs
+        )
+    return tuple(getattr(mod, n) for n in names)
+
+
+def load(args: argparse.Namespace) -> Model:
+    if args.model and (args.sex or args.age is not None):
+        raise InvalidValueError("model", args.model, "either --model or --sex/--age, not both")
+    if args.model:
+        return Model.shipped(args.model)
+    if args.sex is None or args.age is None:
+        raise InvalidValueError("model", None, "--model NAME, or --sex and --age")
+    (load_model,) = optional("pedspine.models", ("load_model",), "pediatric models (--sex/--age)")
+    return load_model(args.sex, args.age)
+
+
+def parse_pose(items: list[str]) -> dict[str, float]:
+    """``["coord=deg", ...]`` -> {coordinate: value}; bad items raise InvalidValueError."""
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        try:
+            if not sep or not name:
+                raise ValueError
+            out[name] = float(value)
+        except ValueError:
+            raise InvalidValueError("--pose item", item, "COORDINATE=NUMBER (degrees or m)")
+    return out
+
+
+def stand(model: Model, q):
+    """Relaxed standing at q: static optimisation on heel and toe point actuators."""
+    from ..statics.reserves import PointActuator
+    from ..statics.static_optimization import StaticOptimization
+
+    floor = [
+        PointActuator(f"{where}_{side}", f"calcn_{side}", point)
+        for side in "rl"
+        for where, point in FLOOR_POINTS_M
+    ]
+    return StaticOptimization(model, point_actuators=floor).solve(q, [])
+
+
+def task_solution(model: Model, name: str):
+    """(q, result) of a task run by :mod:`pedspine.tasks` (HOOK: waits for the task runner:
+    ``load_task(name)`` and ``run_task(model, task) -> TaskRecord`` with ``.result`` and/or
+    ``.q``)."""
+    load_task, run_task = optional("pedspine.tasks", ("load_task", "run_task"), "tasks (--task)")
+    record = run_task(model, load_task(name))
+    result = getattr(record, "result", None)
+    q = getattr(record, "q", None)
+    if q is None and result is not None:
+        q = result.q
+    return q, result
+
+
+def run(args: argparse.Namespace) -> int:
+    from . import meshcat_view
+
+    meshcat_view.meshcat_modules()  # the install hint before any work
+    if args.task and args.solve:
+        raise InvalidValueError("--solve", True, "no --solve with --task (the task solves)")
+    model = load(args)
+    q = model.pose(parse_pose(args.pose))
+    result = None
+    if args.task:
+        q_task, result = task_solution(model, args.task)
+        q = q if q_task is None else q_task
+    elif args.solve:
+        result = stand(model, q)
+    if args.html:
+        path = meshcat_view.write_html(Path(args.html), model, q, result)
+        print(f"wrote {path}")
+        return 0
+    vis = meshcat_view.show(model, q, result, open_browser=not args.no_browser)
+    meshcat_view.wait_forever(vis)
+    return 0

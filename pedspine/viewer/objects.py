@@ -1,0 +1,119 @@
+"""The scene description of the viewer: named primitives with a size, a placement and a colour.
+
+No meshcat here: a :class:`Scene` is plain data, built by :func:`pedspine.viewer.scene.build_scene`
+and drawn by :mod:`pedspine.viewer.meshcat_view` (or tested without a browser).
+
+Frames and units: every transform is the 4x4 placement object -> ground in the model's ground
+frame (OpenSim's: Y up, X anterior, Z to the right), lengths in m. Primitive conventions:
+
+* ``cylinder`` and ``capsule``: axis along the object's y, centred on its origin; size
+  ``(length_m, radius_m)`` (a capsule is the cylinder plus a sphere of the same radius at each
+  end, its length excludes the end caps).
+* ``sphere``: size ``(radius_m,)``; ``box``: size ``(x_m, y_m, z_m)``, centred.
+* ``arrow``: along the object's y from its origin (tail) to ``length_m`` (head); size
+  ``(length_m, shaft_radius_m)``.
+* ``polyline``: ``points_m`` (k, 3) in the object frame (the identity for muscles: ground);
+  size ``(line_width_px,)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..exceptions import UnknownNameError
+from .colors import RGB
+
+KINDS = ("cylinder", "capsule", "sphere", "box", "polyline", "arrow")
+
+
+@dataclass(frozen=True)
+class SceneObject:
+    """One drawn primitive.
+
+    Attributes:
+        name: slash-separated path, e.g. ``"skeleton/vertebrae/lumbar3"`` (meshcat's tree).
+        kind: one of :data:`KINDS`.
+        size: see the module docstring (m, except a polyline's width in pixels).
+        transform: (4, 4) placement object -> ground.
+        color: RGB in [0, 1].
+        points_m: (k, 3) polyline points in the object frame; None for solids.
+        body: the body it is drawn on ("" for overlays that belong to none).
+        value: the quantity its colour or size shows (activation, compression N, force N).
+    """
+
+    name: str
+    kind: str
+    size: tuple[float, ...]
+    transform: np.ndarray
+    color: RGB
+    points_m: np.ndarray | None = None
+    body: str = ""
+    value: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise ValueError(f"kind {self.kind!r} is not one of {KINDS}")
+
+
+@dataclass(frozen=True)
+class LegendItem:
+    """One entry of the legend: a colour ramp (``stops``: value label and colour) or a note.
+
+    Attributes:
+        title: e.g. ``"muscle activation"``.
+        stops: (label, colour) pairs, lowest first; empty for a plain note.
+        note: text shown under the title.
+    """
+
+    title: str
+    stops: tuple[tuple[str, RGB], ...] = ()
+    note: str = ""
+
+
+@dataclass(frozen=True)
+class Scene:
+    """Everything the viewer draws for one pose.
+
+    Attributes:
+        model_name: the model drawn.
+        objects: the primitives, skeleton first, then discs, muscles and arrows.
+        legend: what the colours and arrow lengths mean.
+        title: one line describing the pose (and the solution, if any).
+    """
+
+    model_name: str
+    objects: tuple[SceneObject, ...]
+    legend: tuple[LegendItem, ...] = ()
+    title: str = ""
+    _by_name: dict = field(default=None, init=False, repr=False, compare=False)  # type: ignore
+
+    def __post_init__(self) -> None:
+        by_name = {o.name: o for o in self.objects}
+        if len(by_name) != len(self.objects):
+            raise ValueError("scene object names must be unique")
+        object.__setattr__(self, "_by_name", by_name)
+
+    def object(self, name: str) -> SceneObject:
+        try:
+            return self._by_name[name]
+        except KeyError:
+            raise UnknownNameError("scene object", name, self._by_name) from None
+
+    def under(self, prefix: str) -> tuple[SceneObject, ...]:
+        """Objects whose name starts with ``prefix + "/"``, in scene order."""
+        return tuple(o for o in self.objects if o.name.startswith(prefix.rstrip("/") + "/"))
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(o.name for o in self.objects)
+
+    def bounds_m(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lowest, highest) corner of the objects' origins and polyline points (ground, m)."""
+        pts = [o.transform[:3, 3] for o in self.objects]
+        for o in self.objects:
+            if o.points_m is not None and len(o.points_m):
+                pts.extend(o.points_m @ o.transform[:3, :3].T + o.transform[:3, 3])
+        arr = np.array(pts).reshape(-1, 3)
+        return arr.min(axis=0), arr.max(axis=0)
