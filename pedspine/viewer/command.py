@@ -96,12 +96,15 @@ def parse_pose(items: list[str]) -> dict[str, float]:
                 raise ValueError
             out[name] = float(value)
         except ValueError:
-            raise InvalidValueError("--pose item", item, "COORDINATE=NUMBER (degrees or m)")
+            raise InvalidValueError(
+                "--pose item", item, "COORDINATE=NUMBER (degrees or m)"
+            ) from None
     return out
 
 
-def stand(model: Model, q):
-    """Relaxed standing at q: static optimisation on heel and toe point actuators."""
+def stand(model: Model, q, loads=()):
+    """Standing at q (with external ``loads``): static optimisation on heel and toe point
+    actuators (:data:`FLOOR_POINTS_M` on ``calcn_r`` and ``calcn_l``)."""
     from ..statics.reserves import PointActuator
     from ..statics.static_optimization import StaticOptimization
 
@@ -110,7 +113,7 @@ def stand(model: Model, q):
         for side in "rl"
         for where, point in FLOOR_POINTS_M
     ]
-    return StaticOptimization(model, point_actuators=floor).solve(q, [])
+    return StaticOptimization(model, point_actuators=floor).solve(q, list(loads))
 
 
 def task_solution(model: Model, name: str):

@@ -1,0 +1,122 @@
+"""The meshcat side of the viewer without a browser: the static page's commands and the
+``pedspine view`` command line."""
+
+from __future__ import annotations
+
+import base64
+import importlib.util
+import json
+import re
+
+import numpy as np
+import pytest
+
+from pedspine import Model
+from pedspine.cli import main
+
+pytestmark = pytest.mark.skipif(
+    importlib.util.find_spec("meshcat") is None,
+    reason="meshcat is not installed: pip install 'pedspine[viewer]'",
+)
+
+
+def commands_of(page: str) -> list[dict]:
+    """The meshcat commands embedded in a static page, decoded."""
+    import umsgpack
+
+    encoded = json.loads(re.search(r"var pedspineCommands = (\[.*?\]);", page, re.S).group(1))
+    return [umsgpack.unpackb(base64.b64decode(c)) for c in encoded]
+
+
+@pytest.fixture(scope="module")
+def gait():
+    return Model.shipped("gait2354_simbody")
+
+
+def test_static_page_draws_every_muscle_and_bone(gait):
+    from pedspine.viewer import static_html
+
+    page = static_html(gait, gait.pose(knee_angle_r=-40))
+    assert page.startswith("<!DOCTYPE html>") and "MeshCat.Viewer" in page
+    assert "pedspine-legend" in page and "no solution" in page
+    cmds = commands_of(page)
+    objects = {c["path"]: c for c in cmds if c["type"] == "set_object"}
+    lines = [p for p in objects if p.startswith("/meshcat/pedspine/muscles/")]
+    assert sorted(lines) == sorted(
+        f"/meshcat/pedspine/muscles/{m.name}" for m in gait.sidecar.muscles
+    )
+    # a muscle's line carries its path points (float32, column-major xyz)
+    m = gait.sidecar.muscles[0]
+    geometry = objects[f"/meshcat/pedspine/muscles/{m.name}"]["object"]["geometries"][0]
+    position = geometry["data"]["attributes"]["position"]
+    n_points = len(m.path)
+    assert position["itemSize"] == 3 and len(position["array"].data) == 4 * 3 * n_points
+    # a capsule is a cylinder and two spheres, placed by the bone's transform
+    for part, kind in (("shaft", "CylinderGeometry"), ("end_a", "SphereGeometry")):
+        obj = objects[f"/meshcat/pedspine/skeleton/bones/femur_r/{part}"]["object"]
+        assert obj["geometries"][0]["type"] == kind
+    transforms = {c["path"]: c["matrix"] for c in cmds if c["type"] == "set_transform"}
+    femur = np.array(transforms["/meshcat/pedspine/skeleton/bones/femur_r"]).reshape(4, 4).T
+    knee = gait.body_placements(gait.pose(knee_angle_r=-40))["tibia_r"][:3, 3]
+    hip = gait.body_placements(gait.pose(knee_angle_r=-40))["femur_r"][:3, 3]
+    np.testing.assert_allclose(femur[:3, 3], (hip + knee) / 2, atol=1e-6)
+    # the model is turned Z-up for meshcat
+    root = np.array(transforms["/meshcat/pedspine"]).reshape(4, 4).T
+    np.testing.assert_allclose(root[:3, :3] @ [0, 1, 0], [0, 0, 1], atol=1e-12)
+
+
+def test_animation_page_shows_one_frame_at_a_time(gait):
+    from pedspine.viewer import static_html
+
+    frames = [(gait.pose(knee_angle_r=-a), None) for a in (0, 30, 60)]
+    cmds = commands_of(static_html(gait, frames=frames))
+    (animation,) = [c for c in cmds if c["type"] == "set_animation"]
+    clips = {a["path"]: a["clip"] for a in animation["animations"]}
+    assert sorted(clips) == [f"/meshcat/pedspine/frames/{i}" for i in range(3)]
+    track = clips["/meshcat/pedspine/frames/1"]["tracks"][0]
+    assert track["name"] == ".visible"
+    assert [k["value"] for k in track["keys"]] == [False, True, False]
+
+
+def test_view_writes_a_page(tmp_path, capsys):
+    out = tmp_path / "view.html"
+    assert (
+        main(
+            [
+                "view",
+                "--model",
+                "gait2354_simbody",
+                "--pose",
+                "knee_angle_r=-30",
+                "--solve",
+                "--html",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    page = out.read_text()
+    assert "muscle activation" in page and "static optimisation: solved" in page
+    assert any(c["path"].startswith("/meshcat/pedspine/supports/") for c in commands_of(page))
+    assert f"wrote {out}" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--model", "adult_mal"], "unknown shipped model 'adult_mal'; did you mean 'adult_male'"),
+        (["--model", "adult_male", "--pose", "hip_flex_r=10"], "unknown coordinate 'hip_flex_r'"),
+        (["--model", "adult_male", "--pose", "hip_flexion_r=400"], "within"),
+        (["--model", "adult_male", "--pose", "hip_flexion_r"], "COORDINATE=NUMBER"),
+        (["--sex", "female", "--age", "10"], "pediatric models (--sex/--age) are not available"),
+        (["--model", "adult_male", "--task", "standing"], "tasks (--task) are not available"),
+        ([], "--model NAME, or --sex and --age"),
+    ],
+)
+def test_bad_arguments_fail_fast_with_one_line(args, message, tmp_path, capsys):
+    out = tmp_path / "never.html"
+    assert main(["view", *args, "--html", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("pedspine: error: ") and err.count("\n") == 1
+    assert message in err
+    assert not out.exists()
