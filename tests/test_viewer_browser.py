@@ -116,3 +116,24 @@ def test_the_documentation_figure_script_runs(tmp_path, capsys):
     png = tmp_path / "figure.png"
     assert script.main(["--png", str(png), "--size", "400x500"]) == 0
     assert png.stat().st_size > 10_000 and "status solved" in capsys.readouterr().out
+
+
+def test_live_viewer_serves_the_scene(tmp_path):
+    """show() starts meshcat's server; Chromium opening its URL sees the model drawn."""
+    from PIL import Image
+
+    from pedspine.viewer import show
+    from pedspine.viewer.browser import screenshot_url
+
+    gait = Model.shipped("gait2354_simbody")
+    vis = show(gait, gait.pose(), open_browser=False)
+    try:
+        png = screenshot_url(vis.url(), tmp_path / "live.png", size_px=(400, 500))
+        image = np.asarray(Image.open(png).convert("RGB")).astype(int)
+        mask = np.abs(image - 255).max(axis=2) > 40
+        mask[:24, 270:] = False  # meshcat's control bar
+        assert mask[:, 100:300].mean() > 0.02, mask.mean()
+        assert "MeshCat" in vis.static_html()  # meshcat's own export of the served scene
+    finally:
+        vis.window.server_proc.terminate()
+        vis.window.server_proc.wait(timeout=10)

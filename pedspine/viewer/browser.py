@@ -48,12 +48,26 @@ def screenshot(
     timeout_s: float = 180.0,
 ) -> Path:
     """Render a local HTML page to a PNG of ``size_px`` (width, height)."""
+    url = Path(html_path).resolve().as_uri()
+    return screenshot_url(url, png_path, size_px=size_px, budget_ms=budget_ms, timeout_s=timeout_s)
+
+
+def screenshot_url(
+    url: str,
+    png_path: str | Path,
+    *,
+    size_px: tuple[int, int] = (800, 1000),
+    budget_ms: int = 8000,
+    timeout_s: float = 180.0,
+) -> Path:
+    """Render a page (a ``file://`` URL, or a live viewer's ``http://127.0.0.1`` URL) to a
+    PNG of ``size_px`` (width, height)."""
     chromium = find_chromium()
     if chromium is None:
         raise NotAvailableError(
             "screenshots", "need Chromium, which is not on PATH", "apt-get install -y chromium"
         )
-    html_path, png_path = Path(html_path).resolve(), Path(png_path).resolve()
+    png_path = Path(png_path).resolve()
     png_path.unlink(missing_ok=True)
     with tempfile.TemporaryDirectory(prefix="pedspine-chromium-") as profile:
         cmd = [
@@ -63,7 +77,7 @@ def screenshot(
             f"--window-size={size_px[0]},{size_px[1]}",
             f"--virtual-time-budget={budget_ms}",
             f"--screenshot={png_path}",
-            html_path.as_uri(),
+            url,
         ]
         run = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s)
     if not png_path.is_file():

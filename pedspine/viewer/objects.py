@@ -110,10 +110,24 @@ class Scene:
         return tuple(o.name for o in self.objects)
 
     def bounds_m(self) -> tuple[np.ndarray, np.ndarray]:
-        """(lowest, highest) corner of the objects' origins and polyline points (ground, m)."""
-        pts = [o.transform[:3, 3] for o in self.objects]
-        for o in self.objects:
-            if o.points_m is not None and len(o.points_m):
-                pts.extend(o.points_m @ o.transform[:3, :3].T + o.transform[:3, 3])
+        """(lowest, highest) corner of the objects' axis ends, sphere extents and polyline
+        points (ground, m)."""
+        pts = [p for o in self.objects for p in extent_points(o)]
         arr = np.array(pts).reshape(-1, 3)
         return arr.min(axis=0), arr.max(axis=0)
+
+
+def extent_points(o: SceneObject) -> list[np.ndarray]:
+    """Points that bound an object roughly (ground, m): its origin, the ends of its axis, a
+    sphere's top and bottom, a polyline's points."""
+    origin, y = o.transform[:3, 3], o.transform[:3, 1]
+    if o.kind in ("cylinder", "capsule"):
+        return [origin - y * o.size[0] / 2, origin + y * o.size[0] / 2]
+    if o.kind == "arrow":
+        return [origin, origin + y * o.size[0]]
+    if o.kind == "sphere":
+        up = np.array([0.0, o.size[0], 0.0])
+        return [origin - up, origin + up]
+    if o.kind == "polyline" and o.points_m is not None and len(o.points_m):
+        return list(o.points_m @ o.transform[:3, :3].T + origin)
+    return [origin]
