@@ -120,3 +120,35 @@ def test_bad_arguments_fail_fast_with_one_line(args, message, tmp_path, capsys):
     assert err.startswith("pedspine: error: ") and err.count("\n") == 1
     assert message in err
     assert not out.exists()
+
+
+def test_task_and_pediatric_hooks_work_once_their_modules_exist(monkeypatch, tmp_path, capsys):
+    """--task and --sex/--age call pedspine.tasks and pedspine.models when they exist (here
+    stand-ins with the agreed signatures)."""
+    import sys
+    import types
+
+    from pedspine.viewer.command import stand
+
+    asked = {}
+
+    def load_model(sex, age_years):
+        asked["model"] = (sex, age_years)
+        return Model.shipped("gait2354_simbody")
+
+    def run_task(model, task):
+        q = model.pose(knee_angle_r=-20)
+        return types.SimpleNamespace(q=q, result=stand(model, q))
+
+    models = types.ModuleType("pedspine.models")
+    models.load_model = load_model
+    tasks = types.ModuleType("pedspine.tasks")
+    tasks.load_task = lambda name: asked.setdefault("task", name)
+    tasks.run_task = run_task
+    monkeypatch.setitem(sys.modules, "pedspine.models", models)
+    monkeypatch.setitem(sys.modules, "pedspine.tasks", tasks)
+    out = tmp_path / "task.html"
+    args = ["view", "--sex", "female", "--age", "10", "--task", "lifting", "--html", str(out)]
+    assert main(args) == 0, capsys.readouterr().err
+    assert asked == {"model": ("female", 10.0), "task": "lifting"}
+    assert "muscle activation" in out.read_text()

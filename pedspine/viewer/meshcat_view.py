@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..exceptions import InvalidValueError
 from ..model import Model
 from . import colors
 from .errors import NotAvailableError
@@ -104,7 +105,7 @@ def _solid(g, obj: SceneObject):
         head_t[1, 3] = length - head / 2
         cone = g.Cylinder(head, radiusTop=0.0, radiusBottom=ARROW_HEAD_RADIUS * r)
         return [("shaft", g.Cylinder(length - head, r), shaft_t), ("head", cone, head_t)]
-    raise ValueError(f"no solid for kind {obj.kind!r}")
+    raise InvalidValueError(f"kind of {obj.name!r}", obj.kind, "a solid kind")
 
 
 def draw_object(g, vis, obj: SceneObject) -> None:
@@ -244,8 +245,6 @@ def _frames(frames: Iterable) -> list[Frame]:
     for f in frames:
         out.append(f if isinstance(f, Frame) else Frame(*f) if isinstance(f, tuple) else Frame(f))
     if not out:
-        from ..exceptions import InvalidValueError
-
         raise InvalidValueError("frames", "an empty sequence", "at least one (q, result) frame")
     return out
 

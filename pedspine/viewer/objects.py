@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..exceptions import UnknownNameError
+from ..exceptions import InvalidValueError, UnknownNameError
 from .colors import RGB
 
 KINDS = ("cylinder", "capsule", "sphere", "box", "polyline", "arrow")
@@ -54,7 +54,9 @@ class SceneObject:
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
-            raise ValueError(f"kind {self.kind!r} is not one of {KINDS}")
+            raise InvalidValueError(
+                f"kind of scene object {self.name!r}", self.kind, f"one of {KINDS}"
+            )
 
 
 @dataclass(frozen=True)
@@ -92,7 +94,9 @@ class Scene:
     def __post_init__(self) -> None:
         by_name = {o.name: o for o in self.objects}
         if len(by_name) != len(self.objects):
-            raise ValueError("scene object names must be unique")
+            names = [o.name for o in self.objects]
+            twice = sorted({n for n in names if names.count(n) > 1})
+            raise InvalidValueError("scene object names", twice, "unique names")
         object.__setattr__(self, "_by_name", by_name)
 
     def object(self, name: str) -> SceneObject:

@@ -111,7 +111,7 @@ def legend(result) -> tuple[LegendItem, ...]:
         return (
             LegendItem(
                 "muscles",
-                ((("no solution: one colour"), colors.MUSCLE_FIXED),),
+                (("no solution: one colour", colors.MUSCLE_FIXED),),
                 "run with a solution (--solve) to colour by activation",
             ),
         )
