@@ -5,12 +5,12 @@
 'pedspine[viewer]'``).
 """
 
-from .meshcat_view import Frame, animate, show, static_html, write_html
+from .meshcat_view import AnimationFrame, animate, show, static_html, write_html
 from .objects import LegendItem, Scene, SceneObject
 from .scene import build_scene
 
 __all__ = [
-    "Frame",
+    "AnimationFrame",
     "LegendItem",
     "Scene",
     "SceneObject",

@@ -59,7 +59,7 @@ def meshcat_modules():
 
 
 @dataclass(frozen=True)
-class Frame:
+class AnimationFrame:
     """One frame of an animation: a configuration q and, optionally, its solution."""
 
     q: np.ndarray
@@ -240,16 +240,19 @@ def _recording_visualizer():
     return meshcat.Visualizer(window=recorder), recorder
 
 
-def _frames(frames: Iterable) -> list[Frame]:
+def _frames(frames: Iterable) -> list[AnimationFrame]:
+    """AnimationFrames of frames given as AnimationFrame, (q, result) or (q,) tuples, or q."""
     out = []
     for f in frames:
-        out.append(f if isinstance(f, Frame) else Frame(*f) if isinstance(f, tuple) else Frame(f))
+        if not isinstance(f, AnimationFrame):
+            f = AnimationFrame(*f) if isinstance(f, tuple) else AnimationFrame(f)
+        out.append(f)
     if not out:
         raise InvalidValueError("frames", "an empty sequence", "at least one (q, result) frame")
     return out
 
 
-def draw_animation(vis, model: Model, frames: Sequence[Frame], fps: float) -> Scene:
+def draw_animation(vis, model: Model, frames: Sequence[AnimationFrame], fps: float) -> Scene:
     """Each frame's scene under ``pedspine/frames/<i>``, shown one at a time by a meshcat
     animation of their visibility (meshcat's play controls step through them)."""
     _, _, anim = meshcat_modules()
@@ -271,7 +274,7 @@ def static_html(
     model: Model, q=None, result=None, *, frames=None, fps: float = 2.0, grid: bool = False
 ) -> str:
     """A self-contained HTML page of the model at q (or of an animation of ``frames``:
-    (q, result) pairs or :class:`Frame`)."""
+    (q, result) pairs or :class:`AnimationFrame`)."""
     vis, recorder = _recording_visualizer()
     if frames is not None:
         scene = draw_animation(vis, model, _frames(frames), fps)
@@ -311,8 +314,8 @@ def show(model: Model, q=None, result=None, *, viewer=None, open_browser: bool =
 
 
 def animate(model: Model, frames, *, fps: float = 2.0, viewer=None, open_browser: bool = True):
-    """Play a sequence of frames ((q, result) pairs or :class:`Frame`) in a live viewer, e.g.
-    a flexion ramp or an age sweep; meshcat's animation controls replay it."""
+    """Play a sequence of frames ((q, result) pairs or :class:`AnimationFrame`) in a live
+    viewer, e.g. a flexion ramp or an age sweep; meshcat's animation controls replay it."""
     vis = live_visualizer(viewer, open_browser)
     vis[ROOT].delete()
     scene = draw_animation(vis, model, _frames(frames), fps)
