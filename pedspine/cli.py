@@ -189,8 +189,34 @@ def _add_sweep(sub) -> None:
     add_sweep_parser(sub).set_defaults(func=_sweep)
 
 
+def _view(args: argparse.Namespace) -> int:
+    from .viewer.command import run
+
+    return run(args)
+
+
+def _add_view(sub) -> None:
+    from .viewer.command import add_arguments as add_view_arguments
+
+    p = sub.add_parser(
+        "view",
+        help="show a model, its muscles, loads and spinal compression (meshcat)",
+        description="Show a model at a pose in the live meshcat viewer, or write a "
+        "self-contained static HTML page (--html). Needs pip install 'pedspine[viewer]'.",
+    )
+    add_view_arguments(p)
+    p.set_defaults(func=_view)
+
+
 #: One function per subcommand, each adding its parser to the subparsers.
-SUBCOMMANDS = (_add_import_osim, _add_stand, _add_models, _add_build_models, _add_sweep)
+SUBCOMMANDS = (
+    _add_import_osim,
+    _add_stand,
+    _add_models,
+    _add_build_models,
+    _add_sweep,
+    _add_view,
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
