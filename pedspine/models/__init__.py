@@ -5,3 +5,7 @@ fractional ages interpolated, subject sizes) -> :mod:`.pediatric` (the build pip
 :mod:`.alignment`, :mod:`.segments`, :mod:`.inertia`, :mod:`.strength`) -> files under
 ``urdf/pediatric/NAME/`` with a model card (:mod:`.card`) -> :func:`load_model`.
 """
+
+from .load import load_model
+
+__all__ = ["load_model"]
