@@ -76,10 +76,11 @@ def build_problem(
     capacity_N: np.ndarray,
     tau_required: np.ndarray,
     reserve_optimal: np.ndarray,
-    reserve_bound: float,
+    reserve_bound: float | np.ndarray,
     point_jacobians: np.ndarray,
     point_max_force_N: np.ndarray,
     activation_bounds: tuple[np.ndarray, np.ndarray] | None = None,
+    point_bounds: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> StaticOptimizationProblem:
     """Assemble the QP (all arrays in ``model.independent_coordinates`` column order).
 
@@ -88,21 +89,26 @@ def build_problem(
         capacity_N: (n_muscles,) force at full activation.
         tau_required: (n_coordinates,) inverse-dynamics generalised forces.
         reserve_optimal: (n_coordinates,) optimal torque of each coordinate reserve.
-        reserve_bound: bound on |tau_r / tau_opt| (``inf`` for none).
+        reserve_bound: bound on |tau_r / tau_opt| (``inf`` for none), one for all or one per
+            coordinate (0 removes a reserve).
         point_jacobians: (n_points, 3, n_coordinates) point Jacobians in ground axes.
         point_max_force_N: (n_points,) force bound of each point actuator.
         activation_bounds: (lower, upper) per muscle; default [0, 1]. OpenSim's static
             optimisation bounds each muscle by its min/max control (0.01 for Thelen2003).
+        point_bounds: (lower, upper) of the normalised point-actuator components,
+            (3 n_points,) each; default [-1, 1].
     """
     n_m, n_c = moment_arms.shape
     n_p = point_jacobians.shape[0]
     jp = point_jacobians.transpose(2, 0, 1).reshape(n_c, 3 * n_p)
     points = jp * np.repeat(point_max_force_N, 3)[None, :]
     A = _columns(moment_arms.tocsr(), capacity_N, np.asarray(reserve_optimal, dtype=float), points)
-    bound = UNBOUNDED if not np.isfinite(reserve_bound) else reserve_bound
+    bound = np.broadcast_to(np.asarray(reserve_bound, dtype=float), (n_c,))
+    bound = np.where(np.isfinite(bound), bound, UNBOUNDED)
     a_low, a_high = activation_bounds or (np.zeros(n_m), np.ones(n_m))
-    lower = np.concatenate([a_low, np.full(n_c, -bound), -np.ones(3 * n_p)])
-    upper = np.concatenate([a_high, np.full(n_c, bound), np.ones(3 * n_p)])
+    p_low, p_high = point_bounds or (-np.ones(3 * n_p), np.ones(3 * n_p))
+    lower = np.concatenate([a_low, -bound, p_low])
+    upper = np.concatenate([a_high, bound, p_high])
     return StaticOptimizationProblem(
         A, np.asarray(tau_required, dtype=float), lower, upper, n_m, n_c, 3 * n_p
     )

@@ -73,7 +73,7 @@ class StaticOptimization:
     ):
         self.model = model
         self.reserves = reserves or CoordinateReserves()
-        for name in self.reserves.per_coordinate:
+        for name in {**self.reserves.per_coordinate, **self.reserves.bound_per_coordinate}:
             if name not in model.independent_coordinates:
                 raise UnknownNameError(
                     "independent coordinate", name, model.independent_coordinates
@@ -111,6 +111,12 @@ class StaticOptimization:
             np.linalg.norm(model.pin_model.gravity.linear)
         )
         self._point_max_force_N = np.array([pa.max_force_N for pa in self.point_actuators])
+        bounds = [pa.normalised_bounds() for pa in self.point_actuators]
+        self._point_bounds = (
+            np.concatenate([b[0] for b in bounds] or [np.zeros(0)]),
+            np.concatenate([b[1] for b in bounds] or [np.zeros(0)]),
+        )
+        self._reserve_bound = self.reserves.bounds(model.independent_coordinates)
         self._previous_x: np.ndarray | None = None
         self._data = model.pin_model.createData()
         self.last_timings_s: dict[str, float] = {}
@@ -158,10 +164,11 @@ class StaticOptimization:
             capacity,
             id_.forces,
             self._reserve_optimal,
-            self.reserves.max_normalised,
+            self._reserve_bound,
             point_jac,
             self._point_max_force_N,
             self._activation_bounds,
+            self._point_bounds,
         )
         self.last_timings_s = {
             "geometry": t1 - t0,
