@@ -155,3 +155,23 @@ class BuildError(PedspineError):
         super().__init__(
             f"building {model}: {what} is {value!r}, expected {expected!r} within {tolerance!r}"
         )
+
+
+class TaskFileError(PedspineError):
+    """A task file (``tables/tasks/*.toml``) that does not parse or does not match its schema.
+
+    Attributes:
+        path: the task file.
+        key: the offending key, dotted (``loads[0].force_N``), or ``""`` for the whole file.
+        expected: what would have been accepted.
+        value: the offending value (None when a key is missing).
+    """
+
+    def __init__(self, path: object, key: str, expected: str, value: object = None):
+        self.path = path
+        self.key = key
+        self.expected = expected
+        self.value = value
+        where = f"key {key!r}" if key else "file"
+        got = "" if value is None else f", got {value!r}"
+        super().__init__(f"{path}: {where}: expected {expected}{got}")
