@@ -138,6 +138,7 @@ class Task:
     table2: tuple[str, int] | None
     posture_rows: tuple[PostureRow, ...]
     posture_extra_deg: dict[str, float]
+    posture_clamp: bool
     loads: tuple[LoadSpec, ...]
     supports: tuple[SupportSpec, ...]
     reserve_mode: str
@@ -343,6 +344,7 @@ def _task(data: dict, path: Path) -> Task:
         table2=(table2.region, table2.number) if table2 else None,
         posture_rows=_posture_rows(data["posture"], path),
         posture_extra_deg=dict(data["posture"].get("degrees", {})),
+        posture_clamp=bool(data["posture"].get("clamp", False)),
         loads=loads,
         supports=supports,
         reserve_mode=reserves.get("mode", "all"),
