@@ -25,6 +25,18 @@ def _import_osim(args: argparse.Namespace) -> int:
     return 0
 
 
+def _tasks(args: argparse.Namespace) -> int:
+    from .tasks import load_task, task_names
+
+    tasks = [load_task(n) for n in task_names()]
+    tasks = [t for t in tasks if args.study is None or t.study == args.study]
+    width = max((len(t.name) for t in tasks), default=4)
+    for t in tasks:
+        print(f"{t.name:<{width}}  {t.study:<8}  {t.title}")
+    print(f"{len(tasks)} tasks in {tasks[0].path.parent if tasks else 'tables/tasks'}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pedspine", description=DESCRIPTION)
     parser.add_argument("--version", action="version", version=f"pedspine {__version__}")
@@ -51,6 +63,16 @@ def build_parser() -> argparse.ArgumentParser:
         "least-squares slope over the range (default) or tangent at the default pose",
     )
     p.set_defaults(func=_import_osim)
+    p = sub.add_parser(
+        "tasks",
+        help="list the simulation tasks (tables/tasks/*.toml)",
+        description="List the task library: name, study and title of every tables/tasks/*.toml "
+        "(add a task by adding a file; schema in tables/tasks/schema.json).",
+    )
+    p.add_argument(
+        "--study", default=None, choices=["baseline", "MTMS", "LDC", "IDP"], help="only this study"
+    )
+    p.set_defaults(func=_tasks)
     return parser
 
 
