@@ -296,3 +296,32 @@ def test_cli_lists_the_tasks(capsys):
     assert all(name in out for name in NAMES) and f"{len(NAMES)} tasks" in out
     assert main(["tasks", "--study", "LDC"]) == 0
     assert capsys.readouterr().out.count("ldc_backpack") == 3
+
+
+def test_one_static_optimisation_per_model_serves_every_task(male, records):
+    from pedspine import StaticOptimization
+    from pedspine.tasks import task_static_optimization
+
+    base = StaticOptimization(male)
+    for name in ("ldc_backpack_8kg", "mtms_prone_extension"):
+        task = load_task(name)
+        shared = run_task(male, task, solver=task_static_optimization(male, task, base=base))
+        fresh = records[name]
+        assert shared.status == fresh.status == "solved"
+        assert shared.result.activations == pytest.approx(fresh.result.activations, abs=1e-7)
+        assert shared.reserve_coordinates == fresh.reserve_coordinates
+    assert base.point_actuators == () and base.reserves.bound_per_coordinate == {}
+
+
+def test_support_and_reserve_bounds_are_checked():
+    from pedspine import CoordinateReserves, InvalidValueError, PointActuator
+
+    with pytest.raises(InvalidValueError, match="ground axes"):
+        PointActuator("floor", "calcn_r", (0, 0, 0), axis_bounds_N={"up": (0.0, 1.0)})
+    with pytest.raises(InvalidValueError, match="low <= high"):
+        PointActuator("floor", "calcn_r", (0, 0, 0), axis_bounds_N={"y": (0.0, 2e4)})
+    with pytest.raises(InvalidValueError, match="0 removes the reserve"):
+        CoordinateReserves(bound_per_coordinate={"knee_angle_r": -1.0})
+    floor = PointActuator("floor", "calcn_r", (0, 0, 0), 100.0, {"y": (0.0, 50.0)})
+    low, high = floor.normalised_bounds()
+    assert list(low) == [-1.0, 0.0, -1.0] and list(high) == [1.0, 0.5, 1.0]

@@ -12,6 +12,7 @@ StaticOptimization with ``use_muscle_physiology``: per frame, moment arms and ca
 
 from __future__ import annotations
 
+import copy
 import time
 from collections.abc import Iterable, Iterator, Sequence
 
@@ -72,54 +73,74 @@ class StaticOptimization:
         max_iter: int = 1000,
     ):
         self.model = model
-        self.reserves = reserves or CoordinateReserves()
-        for name in {**self.reserves.per_coordinate, **self.reserves.bound_per_coordinate}:
-            if name not in model.independent_coordinates:
-                raise UnknownNameError(
-                    "independent coordinate", name, model.independent_coordinates
-                )
-        self.point_actuators = tuple(point_actuators)
-        layout = model.kinematic_layout
-        self._point_body = np.array(
-            [layout.index(pa.body, model) for pa in self.point_actuators], dtype=int
-        )
-        self._point_location = np.array([pa.point_m for pa in self.point_actuators]).reshape(-1, 3)
         self.geometry = MuscleGeometry(model)
         self.capacity = MuscleCapacity(
             model.sidecar.muscles, use_muscle_physiology=use_muscle_physiology
         )
         self.spine = SpinalColumn(model, self.geometry)
         self.solver = QPSolver(backend, max_iter=max_iter)
-        self._reserve_optimal = np.array(
-            [
-                self.reserves.per_coordinate.get(c, self.reserves.optimal_torque)
-                for c in model.independent_coordinates
-            ]
-        )
         muscles = model.sidecar.muscles
         self._activation_bounds = (
             np.array([m.min_activation for m in muscles]),
             np.array([m.max_activation for m in muscles]),
         )
-        self._names = (
-            tuple(m.name for m in muscles),
-            tuple(model.independent_coordinates),
-            tuple(pa.name for pa in self.point_actuators),
-        )
         self._ground_coordinates = ground_coordinates(model)
         self._weight_N = model.total_mass_kg() * float(
             np.linalg.norm(model.pin_model.gravity.linear)
         )
-        self._point_max_force_N = np.array([pa.max_force_N for pa in self.point_actuators])
-        bounds = [pa.normalised_bounds() for pa in self.point_actuators]
+        self._set_actuators(reserves or CoordinateReserves(), tuple(point_actuators))
+        self._previous_x: np.ndarray | None = None
+        self._data = model.pin_model.createData()
+        self.last_timings_s: dict[str, float] = {}
+
+    def _set_actuators(
+        self, reserves: CoordinateReserves, point_actuators: tuple[PointActuator, ...]
+    ) -> None:
+        model = self.model
+        for name in {**reserves.per_coordinate, **reserves.bound_per_coordinate}:
+            if name not in model.independent_coordinates:
+                raise UnknownNameError(
+                    "independent coordinate", name, model.independent_coordinates
+                )
+        self.reserves, self.point_actuators = reserves, point_actuators
+        layout = model.kinematic_layout
+        self._point_body = np.array([layout.index(pa.body, model) for pa in point_actuators], int)
+        self._point_location = np.array([pa.point_m for pa in point_actuators]).reshape(-1, 3)
+        self._reserve_optimal = np.array(
+            [
+                reserves.per_coordinate.get(c, reserves.optimal_torque)
+                for c in model.independent_coordinates
+            ]
+        )
+        self._names = (
+            tuple(m.name for m in model.sidecar.muscles),
+            tuple(model.independent_coordinates),
+            tuple(pa.name for pa in point_actuators),
+        )
+        self._point_max_force_N = np.array([pa.max_force_N for pa in point_actuators])
+        bounds = [pa.normalised_bounds() for pa in point_actuators]
         self._point_bounds = (
             np.concatenate([b[0] for b in bounds] or [np.zeros(0)]),
             np.concatenate([b[1] for b in bounds] or [np.zeros(0)]),
         )
-        self._reserve_bound = self.reserves.bounds(model.independent_coordinates)
-        self._previous_x: np.ndarray | None = None
-        self._data = model.pin_model.createData()
-        self.last_timings_s: dict[str, float] = {}
+        self._reserve_bound = reserves.bounds(model.independent_coordinates)
+
+    def with_actuators(
+        self,
+        *,
+        reserves: CoordinateReserves | None = None,
+        point_actuators: Sequence[PointActuator] = (),
+    ) -> StaticOptimization:
+        """A static optimisation of the same model with other reserves and supports, sharing
+        this one's muscle geometry, capacities and spinal column (about 1 ms instead of the
+        constructor's 70 ms on the base models); its own Pinocchio data and warm start."""
+        other = copy.copy(self)
+        other._set_actuators(reserves or CoordinateReserves(), tuple(point_actuators))
+        other.solver = QPSolver(self.solver.backend, max_iter=self.solver.max_iter)
+        other._previous_x = None
+        other._data = self.model.pin_model.createData()
+        other.last_timings_s = {}
+        return other
 
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..anatomy import muscle_taxon
-from ..exceptions import UnknownNameError
+from ..exceptions import InvalidValueError, UnknownNameError
 from ..model import Model
 from ..statics.loads import HeldMass, PointForce
 from ..statics.reserves import CoordinateReserves
@@ -126,22 +126,31 @@ def task_pose(model: Model, task: Task, age_years: int | None = None) -> tuple[n
 
 
 def task_static_optimization(
-    model: Model, task: Task, *, age_years: int | None = None, backend: str = "auto"
+    model: Model,
+    task: Task,
+    *,
+    age_years: int | None = None,
+    base: StaticOptimization | None = None,
 ) -> tuple[StaticOptimization, np.ndarray, tuple[str, ...], list]:
     """(static optimisation with the task's supports and reserves, pose q, kept reserves,
-    posture warnings)."""
+    posture warnings).
+
+    ``base``: a :class:`StaticOptimization` of ``model`` to share muscle geometry with (one per
+    model serves every task: :meth:`StaticOptimization.with_actuators`); made when None.
+    """
     q, clamped = task_pose(model, task, age_years)
     supports = [s.to_actuator(model) for s in task.supports]
-    so = StaticOptimization(model, point_actuators=supports, backend=backend)
+    base = base or StaticOptimization(model)
+    if base.model is not model:
+        raise InvalidValueError(
+            "base static optimisation", base.model.name, f"one of {model.name!r}"
+        )
+    so = base.with_actuators(point_actuators=supports)
     kept = kept_reserves(model, task, so, q)
     if task.reserve_mode == "feasibility":
         bounds = {c: 0.0 for c in model.independent_coordinates if c not in kept}
-        so = StaticOptimization(
-            model,
-            point_actuators=supports,
-            reserves=CoordinateReserves(bound_per_coordinate=bounds),
-            backend=backend,
-        )
+        reserves = CoordinateReserves(bound_per_coordinate=bounds)
+        so = base.with_actuators(point_actuators=supports, reserves=reserves)
     return so, q, kept, clamped
 
 
@@ -200,7 +209,9 @@ def run_task(
     Args:
         load_scale: multiplies every load marked ``scaled`` (all by default).
         solver: the tuple :func:`task_static_optimization` returned for this model and task, to
-            reuse it (warm starts along a sweep of load scales); made anew when None.
+            reuse it (warm starts along a sweep of load scales); made anew when None (pass
+            ``task_static_optimization(model, task, base=so)`` with one ``so`` per model to
+            share the muscle geometry across tasks).
         age_years: picks the posture row of age-dependent tasks; default the model's
             ``age_years`` attribute if it has one, else the last row.
 
