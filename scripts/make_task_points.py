@@ -23,7 +23,12 @@ def main() -> None:
     task_point_specs.cache_clear()
     for row in rows:
         _, point = task_point(model, row["name"])
-        row.update({k: f"{round(v, 4) + 0.0:.4f}" for k, v in zip(("x_m", "y_m", "z_m"), point, strict=True)})
+        row.update(
+            {
+                k: f"{round(v, 4) + 0.0:.4f}"
+                for k, v in zip(("x_m", "y_m", "z_m"), point, strict=True)
+            }
+        )
     with path.open("w", newline="", encoding="utf-8") as fh:
         writer = csv.DictWriter(fh, fieldnames=list(rows[0]), lineterminator="\n")
         writer.writeheader()

@@ -7,7 +7,7 @@ import re
 import pytest
 from conftest import REPO
 
-DOCS = ["README.md", "docs/statics.md", "docs/base_models.md"]
+DOCS = ["README.md", "docs/statics.md", "docs/base_models.md", "docs/tasks.md"]
 
 
 @pytest.mark.parametrize("doc", DOCS)

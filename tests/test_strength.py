@@ -87,6 +87,8 @@ def test_static_optimisation_itself_solves_below_the_limit_only(models):
     others = [k for k, c in enumerate(res.coordinate_names) if c not in kept]
     assert np.max(np.abs(res.reserve_torques[others])) < 1e-9
     assert not problem.solves(1.2 * limit)
+    above = run_task(model, task, load_scale=1.5 * limit / 10.0)  # recorded, not raised
+    assert above.status != "solved" and set(above.to_dataframe().status) == {above.status}
 
 
 def test_with_reserves_everywhere_static_optimisation_always_solves(models):
