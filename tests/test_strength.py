@@ -43,6 +43,9 @@ def test_steps_and_exact_agree_within_one_step(model, task, records):
     assert [f for f, ok in tried] == [10.0 * (k + 1) for k in range(len(tried))]
     assert [ok for _, ok in tried[-3:]] == [False] * 3  # stopped after three failures in a row
     assert all(ok for f, ok in tried if f <= rec.steps.force_N)
+    rows = {r["method"]: r["value"] for r in rec.rows()}
+    assert rows == {"exact": rec.exact.force_N, "steps_10N_lp": rec.steps.force_N,
+                    "bias": rec.bias_N}  # fmt: skip
 
 
 @pytest.mark.parametrize("task", MTMS)

@@ -78,6 +78,18 @@ class StrengthRecord:
     def bias_N(self) -> float:
         return self.steps.force_N - self.exact.force_N
 
+    def rows(self) -> list[dict[str, object]]:
+        """Tidy rows: model, task, method (exact, steps, bias), value (N), unit, status."""
+        head = {"model": self.model_name, "task": self.task_name}
+        return [
+            {**head, "method": "exact", "value": self.exact.force_N, "unit": "N",
+             "status": self.exact.status},
+            {**head, "method": f"steps_{self.steps.step_N:g}N_{self.steps.oracle}",
+             "value": self.steps.force_N, "unit": "N", "status": self.exact.status},
+            {**head, "method": "bias", "value": self.bias_N, "unit": "N",
+             "status": self.exact.status},
+        ]  # fmt: skip
+
 
 class StrengthProblem:
     """The feasibility problem of one strength task on one model: ``b(F) = b0 + F d``."""
