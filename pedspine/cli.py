@@ -208,6 +208,31 @@ def _add_view(sub) -> None:
     p.set_defaults(func=_view)
 
 
+def _tasks(args: argparse.Namespace) -> int:
+    from .tasks import load_task, task_names
+
+    tasks = [load_task(n) for n in task_names()]
+    tasks = [t for t in tasks if args.study is None or t.study == args.study]
+    width = max((len(t.name) for t in tasks), default=4)
+    for t in tasks:
+        print(f"{t.name:<{width}}  {t.study:<8}  {t.title}")
+    print(f"{len(tasks)} tasks in {tasks[0].path.parent if tasks else 'tables/tasks'}")
+    return 0
+
+
+def _add_tasks(sub) -> None:
+    p = sub.add_parser(
+        "tasks",
+        help="list the simulation tasks (tables/tasks/*.toml)",
+        description="List the task library: name, study and title of every tables/tasks/*.toml "
+        "(add a task by adding a file; schema in tables/tasks/schema.json).",
+    )
+    p.add_argument(
+        "--study", default=None, choices=["baseline", "MTMS", "LDC", "IDP"], help="only this study"
+    )
+    p.set_defaults(func=_tasks)
+
+
 #: One function per subcommand, each adding its parser to the subparsers.
 SUBCOMMANDS = (
     _add_import_osim,
@@ -216,6 +241,7 @@ SUBCOMMANDS = (
     _add_build_models,
     _add_sweep,
     _add_view,
+    _add_tasks,
 )
 
 

@@ -194,3 +194,23 @@ class MissingDependencyError(PedspineError, ImportError):
         self.feature = feature
         self.install = install
         super().__init__(f"{feature} needs {package!r}, which is not installed: {install}")
+
+
+class TaskFileError(PedspineError):
+    """A task file (``tables/tasks/*.toml``) that does not parse or does not match its schema.
+
+    Attributes:
+        path: the task file.
+        key: the offending key, dotted (``loads[0].force_N``), or ``""`` for the whole file.
+        expected: what would have been accepted.
+        value: the offending value (None when a key is missing).
+    """
+
+    def __init__(self, path: object, key: str, expected: str, value: object = None):
+        self.path = path
+        self.key = key
+        self.expected = expected
+        self.value = value
+        where = f"key {key!r}" if key else "file"
+        got = "" if value is None else f", got {value!r}"
+        super().__init__(f"{path}: {where}: expected {expected}{got}")
