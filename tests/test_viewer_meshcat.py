@@ -108,8 +108,8 @@ def test_view_writes_a_page(tmp_path, capsys):
         (["--model", "adult_male", "--pose", "hip_flex_r=10"], "unknown coordinate 'hip_flex_r'"),
         (["--model", "adult_male", "--pose", "hip_flexion_r=400"], "within"),
         (["--model", "adult_male", "--pose", "hip_flexion_r"], "COORDINATE=NUMBER"),
-        (["--sex", "female", "--age", "10"], "pediatric models (--sex/--age) are not available"),
-        (["--model", "adult_male", "--task", "standing"], "tasks (--task) are not available"),
+        (["--sex", "female", "--age", "19"], "age_years"),
+        (["--model", "adult_male", "--task", "standing"], "unknown task 'standing'"),
         ([], "--model NAME, or --sex and --age"),
     ],
 )
@@ -122,33 +122,11 @@ def test_bad_arguments_fail_fast_with_one_line(args, message, tmp_path, capsys):
     assert not out.exists()
 
 
-def test_task_and_pediatric_hooks_work_once_their_modules_exist(monkeypatch, tmp_path, capsys):
-    """--task and --sex/--age call pedspine.tasks and pedspine.models when they exist (here
-    stand-ins with the agreed signatures)."""
-    import sys
-    import types
-
-    from pedspine.viewer.command import stand
-
-    asked = {}
-
-    def load_model(sex, age_years):
-        asked["model"] = (sex, age_years)
-        return Model.shipped("gait2354_simbody")
-
-    def run_task(model, task):
-        q = model.pose(knee_angle_r=-20)
-        return types.SimpleNamespace(q=q, result=stand(model, q))
-
-    models = types.ModuleType("pedspine.models")
-    models.load_model = load_model
-    tasks = types.ModuleType("pedspine.tasks")
-    tasks.load_task = lambda name: asked.setdefault("task", name)
-    tasks.run_task = run_task
-    monkeypatch.setitem(sys.modules, "pedspine.models", models)
-    monkeypatch.setitem(sys.modules, "pedspine.tasks", tasks)
+def test_a_task_on_a_pediatric_model_is_drawn_with_its_solution(tmp_path, capsys):
+    """--sex/--age load the pediatric model, --task runs the task on it and colours by the
+    solution's activations."""
     out = tmp_path / "task.html"
-    args = ["view", "--sex", "female", "--age", "10", "--task", "lifting", "--html", str(out)]
-    assert main(args) == 0, capsys.readouterr().err
-    assert asked == {"model": ("female", 10.0), "task": "lifting"}
-    assert "muscle activation" in out.read_text()
+    args = ["view", "--sex", "female", "--age", "10", "--task", "standing_relaxed"]
+    assert main([*args, "--html", str(out)]) == 0, capsys.readouterr().err
+    page = out.read_text()
+    assert "female_10" in page and "muscle activation" in page
