@@ -47,6 +47,8 @@ class Model:
         urdf_path, sidecar_path: the files it was loaded from (``None`` for a model made in
             memory, :meth:`from_documents`).
         urdf_text: the URDF text of a model made in memory (``None`` when loaded from files).
+        age_years: the subject's age for a pediatric model (:func:`pedspine.load_model` sets
+            it; age-dependent tasks pick their posture by it), else ``None``.
         coordinates: every coordinate's record by name (independent, coupled and locked).
     """
 
@@ -55,6 +57,7 @@ class Model:
     urdf_path: Path | None
     sidecar_path: Path | None
     urdf_text: str | None = field(default=None, repr=False)
+    age_years: float | None = None
     coordinates: dict[str, sc.CoordinateSpec] = field(init=False)
 
     def __post_init__(self) -> None:

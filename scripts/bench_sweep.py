@@ -1,10 +1,10 @@
 """Sweep throughput: cases per second for 1 and 2 worker processes, and the parallel efficiency.
 
-One task (the default case runner's ``standing``) over the 26 models of the reference paper
+One task (``standing_relaxed`` of the task library) over the 26 models of the reference paper
 (both sexes, ages 6 to 18) with a Monte Carlo maximal muscle stress (normal, mean 100 N/cm²,
-the paper's value, sd 20 truncated to [50, 150]; the spread is illustrative). Until
-``pedspine.models.load_model`` exists, the default runner solves the shipped adult models (so
-2 models, not 26, are loaded per worker).
+the paper's value, sd 20 truncated to [50, 150]; the spread is illustrative), on the default
+case runner (``pedspine.sweep.task_runner``: the shipped pediatric models, each loaded once per
+worker).
 
 For each number of workers it prints the end-to-end rate (all cases / wall time, pool start and
 model loads included) and the steady rate (cases finished between the moment every worker has
@@ -51,7 +51,7 @@ def spec(samples: int) -> dict:
         "name": f"bench-{samples}",
         "sexes": ["male", "female"],
         "ages_years": AGES,
-        "tasks": ["standing"],
+        "tasks": ["standing_relaxed"],
         "parameters": {
             "mms_N_per_cm2": {
                 "distribution": "normal",

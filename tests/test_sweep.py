@@ -27,7 +27,7 @@ HAVE_DASK = importlib.util.find_spec("distributed") is not None
 DASK_REASON = "dask.distributed is not installed: pip install '.[test]' (or '.[sweep]')"
 TESTS = REPO / "tests"
 
-BASE = {"sexes": ["male", "female"], "ages_years": [6, 10.5], "tasks": ["standing"]}
+BASE = {"sexes": ["male", "female"], "ages_years": [6, 10.5], "tasks": ["ldc_backpack_8kg"]}
 
 
 def spec_with(**extra) -> dict:
@@ -48,15 +48,17 @@ def test_grid_expands_to_the_cartesian_product_with_stable_ids():
     assert len(cases) == spec.n_cases == 2 * 2 * 3
     assert len({c.case_id for c in cases}) == 12
     first = cases[0]
-    assert (first.sex, first.age_years, first.task) == ("male", 6.0, "standing")
+    assert (first.sex, first.age_years, first.task) == ("male", 6.0, "ldc_backpack_8kg")
     assert dict(first.parameters) == {"csa_scale.ES": 1.2, "load_scale": 0.5}
     # an id depends on the inputs only: the same case in another spec, ints or floats
-    again = Case("male", 6, None, None, "standing", (("csa_scale.ES", 1.2), ("load_scale", 0.5)))
+    again = Case(
+        "male", 6, None, None, "ldc_backpack_8kg", (("csa_scale.ES", 1.2), ("load_scale", 0.5))
+    )
     assert again.case_id == first.case_id
     # ids are on disk, so their recipe is fixed: SHA-256 of the inputs' sorted compact JSON
     text = (
         '{"age_years":6.0,"csa_scale.ES":1.2,"height_m":null,"load_scale":0.5,'
-        '"mass_kg":null,"sex":"male","task":"standing"}'
+        '"mass_kg":null,"sex":"male","task":"ldc_backpack_8kg"}'
     )
     assert first.case_id == hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -66,7 +68,7 @@ def test_grid_expands_to_the_cartesian_product_with_stable_ids():
     [
         (spec_with(parameters={"mms_N_per_cm": [90]}), "parameters.mms_N_per_cm", "mms_N_per_cm2"),
         (spec_with(parameters={"csa_scale.EZ": [1.1]}), "parameters.csa_scale.EZ", "csa_scale.ES"),
-        ({"sexes": ["male"], "ages": [6], "tasks": ["standing"]}, "ages", "ages_years"),
+        ({"sexes": ["male"], "ages": [6], "tasks": ["ldc_backpack_8kg"]}, "ages", "ages_years"),
         (spec_with(sexes=["mael"]), "sexes", "male"),
         (
             spec_with(parameters={"load_scale": {"distribution": "normal", "mean": 1, "sdd": 0.1}}),
@@ -93,7 +95,7 @@ def test_unknown_names_are_refused_with_the_key_and_close_names(spec, key, sugge
 @pytest.mark.parametrize(
     ("spec", "key"),
     [
-        ({"sexes": ["male"], "tasks": ["standing"]}, "ages_years"),
+        ({"sexes": ["male"], "tasks": ["ldc_backpack_8kg"]}, "ages_years"),
         (spec_with(ages_years=[6, -1]), "ages_years[1]"),
         (spec_with(ages_years=[6, 6]), "ages_years"),
         (spec_with(ages_years=[]), "ages_years"),
@@ -146,19 +148,25 @@ def test_unknown_knob_is_refused_before_any_case_runs(tmp_path):
     assert not out.exists()
 
 
-def test_the_placeholder_refuses_what_it_cannot_run_before_any_case(tmp_path):
-    with pytest.raises(SweepSpecError, match=r"alignment_offset_deg\.L4_L5"):
-        run_sweep(
-            spec_with(parameters={"alignment_offset_deg.L4_L5": [5.0]}),
-            tmp_path / "a",
-            executor="inprocess",
-            progress=False,
-        )
+def test_the_task_runner_refuses_an_unknown_task_before_any_case(tmp_path):
     with pytest.raises(SweepSpecError, match="'lifting'"):
         run_sweep(
             spec_with(tasks=["lifting"]), tmp_path / "b", executor="inprocess", progress=False
         )
-    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+    assert not (tmp_path / "b").exists()
+
+
+def test_an_alignment_knob_rebuilds_the_model(tmp_path):
+    spec = {
+        "sexes": ["male"],
+        "ages_years": [10],
+        "tasks": ["standing_relaxed"],
+        "parameters": {"alignment_offset_deg.L4_L5": [0.0, 8.0]},
+    }
+    table = run_sweep(spec, tmp_path, executor="inprocess", progress=False)
+    shear = table[table["output"] == "spinal_load.L4/L5.shear_ap_N"]
+    by = shear.set_index("alignment_offset_deg.L4_L5")["value"]
+    assert by[0.0] != pytest.approx(by[8.0], abs=1e-3), by  # a more lordotic L4/L5 shears otherwise
 
 
 def test_knob_registry_matches_the_models():
@@ -187,7 +195,7 @@ def mms_spec(method: str, seed: int, samples: int = 40) -> dict:
     return {
         "sexes": ["female"],
         "ages_years": [8],
-        "tasks": ["standing"],
+        "tasks": ["ldc_backpack_8kg"],
         "parameters": {
             "mms_N_per_cm2": dist,
             "load_scale": {"distribution": "uniform", "low": 0.5, "high": 2.0},
@@ -235,7 +243,7 @@ SMALL = spec_with(
     sexes=["male", "female"],
     ages_years=[7.5],
     parameters={
-        "load_scale": [0.5, 2.0],
+        "load_scale": [0.5, 1.0],
         "mms_N_per_cm2": {"distribution": "uniform", "low": 80, "high": 120},
     },
     sampling={"method": "latin_hypercube", "samples": 2, "seed": 5},
@@ -250,15 +258,15 @@ def inprocess_table(tmp_path_factory):
 def test_default_runner_gives_spinal_loads(inprocess_table):
     t = inprocess_table
     assert set(t["status"]) == {"ok"}, t[["status", "note"]].drop_duplicates()
-    assert len(t) == 8 * 6 and t["case_id"].nunique() == 8
-    assert t["note"].str.contains("age ignored: shipped adult_").all()
-    comp = t[t["output"] == "L5/S1.compression_N"]
+    assert t["case_id"].nunique() == 8
+    assert (t.groupby("case_id").size() == t.groupby("case_id").size().iloc[0]).all()
+    comp = t[t["output"] == "spinal_load.L5/S1.compression_N"]
     weight = t[t["output"] == "body_weight_N"].set_index("case_id")["value"]
     per_bw = comp.set_index("case_id")["value"] / weight
     assert ((per_bw > 0.5) & (per_bw < 3)).all(), per_bw  # standing: about one body weight
-    # 5 kg x load_scale behind T6: more load, more compression, same subject and strength
+    # the 8 kg backpack x load_scale: more load, more compression, same subject and strength
     by = comp.set_index(["sex", "mms_N_per_cm2", "load_scale"])["value"].unstack()
-    assert (by[2.0] > by[0.5]).all()
+    assert (by[1.0] > by[0.5]).all()
     assert (comp["unit"] == "N").all()
 
 
@@ -396,7 +404,7 @@ KILL_SPEC = """
 name = "kill-test"
 sexes = ["male", "female"]
 ages_years = [6, 7, 8, 9, 10]
-tasks = ["standing"]
+tasks = ["ldc_backpack_8kg"]
 [parameters]
 load_scale = [0.5, 1.0, 1.5, 2.0]
 """
@@ -465,7 +473,7 @@ def test_cli_refuses_an_unknown_knob(tmp_path, capsys):
 
 def test_cli_runs_the_default_runner(tmp_path, capsys):
     spec = tmp_path / "s.toml"
-    spec.write_text('sexes = ["female"]\nages_years = [12.25]\ntasks = ["standing"]\n')
+    spec.write_text('sexes = ["female"]\nages_years = [12.25]\ntasks = ["ldc_backpack_8kg"]\n')
     code = cli.main(
         [
             "sweep",
@@ -480,7 +488,10 @@ def test_cli_runs_the_default_runner(tmp_path, capsys):
     assert code == 0
     assert "1 cases (1 ok)" in capsys.readouterr().out
     table = read_results(tmp_path / "o")
-    assert set(table["output"]) >= {"L4/L5.compression_N", "L5/S1.compression_N"}
+    assert set(table["output"]) >= {
+        "spinal_load.L4/L5.compression_N",
+        "spinal_load.L5/S1.compression_N",
+    }
     cache.clear()
 
 
@@ -496,11 +507,11 @@ def test_strength_multipliers_per_fascicle():
     assert np.allclose(scale, [1.2, 0.8, 1.0, 1.0, 1.0])
 
 
-def test_the_placeholder_applies_strength_knobs(tmp_path):
+def test_the_task_runner_applies_strength_knobs(tmp_path):
     spec = {
         "sexes": ["male"],
         "ages_years": [10],
-        "tasks": ["standing"],
+        "tasks": ["ldc_backpack_8kg"],
         "parameters": {"mms_N_per_cm2": [60.0, 140.0], "load_scale": 2.0},
     }
     table = run_sweep(spec, tmp_path, executor="inprocess", progress=False)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 from ..data import shipped_models
 from ..model import Model
 from .pediatric import build_pediatric, model_name
@@ -14,7 +16,12 @@ def subject_model_name(sex: str, age_years: float, height_m: float, mass_kg: flo
 
 
 def load_model(
-    sex: str, age_years: float, *, height_m: float | None = None, mass_kg: float | None = None
+    sex: str,
+    age_years: float,
+    *,
+    height_m: float | None = None,
+    mass_kg: float | None = None,
+    alignment_offset_deg: Mapping[str, float] | None = None,
 ) -> Model:
     """The pediatric model of ``sex`` ("male" or "female") and ``age_years`` (6-18).
 
@@ -22,18 +29,34 @@ def load_model(
     the model in memory from the reference paper's tables interpolated linearly between the
     neighbouring years; ``height_m`` / ``mass_kg`` (a subject's stature in m and mass in kg)
     build it for that subject, segment proportions kept (as the paper did for its validation
-    studies). Every model keeps the base models' markers (``vertex`` included).
+    studies). ``alignment_offset_deg`` (level label -> deg, e.g. ``{"L4/L5": 5}``) adds to
+    Table A4's intersegmental angles and builds the model in memory. Every model keeps the base
+    models' markers (``vertex`` included); the model's ``age_years`` is set.
 
     Raises:
         InvalidValueError: an unknown sex, an age outside 6-18 or NaN, a non-positive or
-            non-finite size; raised before any work.
+            non-finite size or offset; raised before any work.
+        UnknownNameError: an offset for an unknown level.
     """
-    recipe = recipe_for(sex, age_years, height_m=height_m, mass_kg=mass_kg)
+    recipe = recipe_for(
+        sex,
+        age_years,
+        height_m=height_m,
+        mass_kg=mass_kg,
+        alignment_offset_deg=alignment_offset_deg,
+    )
     name = model_name(recipe.sex, recipe.age_years)
-    if height_m is None and mass_kg is None and name in shipped_models():
-        return Model.shipped(name)
+    custom = height_m is not None or mass_kg is not None or bool(alignment_offset_deg)
+    if not custom and name in shipped_models():
+        model = Model.shipped(name)
+        model.age_years = recipe.age_years
+        return model
     if height_m is not None or mass_kg is not None:
         name = subject_model_name(recipe.sex, recipe.age_years, recipe.stature_m, recipe.mass_kg)
+    if alignment_offset_deg:
+        name += "_aligned"
     build = build_pediatric(recipe, name)
     conversion = build.conversion
-    return Model.from_documents(conversion.urdf, conversion.sidecar, check_schema=False)
+    model = Model.from_documents(conversion.urdf, conversion.sidecar, check_schema=False)
+    model.age_years = recipe.age_years
+    return model

@@ -18,10 +18,11 @@ from __future__ import annotations
 
 import math
 import numbers
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
 
 from .. import paper_tables as pt
-from ..exceptions import InvalidValueError
+from ..exceptions import InvalidValueError, UnknownNameError
 
 AGE_MIN_YEARS, AGE_MAX_YEARS = pt.AGES_YEARS[0], pt.AGES_YEARS[-1]
 
@@ -143,18 +144,51 @@ def interpolated(low: Recipe, high: Recipe, age_years: float) -> Recipe:
     )
 
 
+def _offset(recipe: Recipe, offsets_deg: Mapping[str, float]) -> Recipe:
+    angles = dict(recipe.segmental_deg)
+    for label, delta in offsets_deg.items():
+        angles[label] += float(delta)
+    text = ", ".join(f"{k} {float(v):+g} deg" for k, v in offsets_deg.items())
+    return replace(recipe, segmental_deg=angles, basis=f"{recipe.basis}; alignment offsets {text}")
+
+
+def check_offsets(offsets_deg: Mapping[str, float] | None) -> dict[str, float]:
+    """Alignment offsets by level label ("L4/L5") or knob style ("L4_L5"), checked."""
+    known = pt.alignment_deg(AGE_MAX_YEARS).segmental_deg
+    out = {}
+    for key, value in (offsets_deg or {}).items():
+        label = str(key).replace("_", "/")
+        if label not in known:
+            raise UnknownNameError("alignment level", str(key), known)
+        ok = isinstance(value, numbers.Real) and math.isfinite(float(value))
+        if not ok:
+            raise InvalidValueError(f"alignment offset of {label} (deg)", value, "a finite number")
+        out[label] = float(value)
+    return out
+
+
 def recipe_for(
-    sex: str, age_years: float, *, height_m: float | None = None, mass_kg: float | None = None
+    sex: str,
+    age_years: float,
+    *,
+    height_m: float | None = None,
+    mass_kg: float | None = None,
+    alignment_offset_deg: Mapping[str, float] | None = None,
 ) -> Recipe:
     """The recipe of a ``sex`` model of ``age_years`` (6-18, fractional allowed), optionally for
-    a subject of ``height_m`` and ``mass_kg`` (the paper's subject-specific validation models).
+    a subject of ``height_m`` and ``mass_kg`` (the paper's subject-specific validation models),
+    and with intersegmental angles changed by ``alignment_offset_deg`` (level label -> deg added
+    to Table A4's angle, e.g. ``{"L4/L5": 5}``; a sensitivity knob).
 
     Raises:
-        InvalidValueError: unknown sex, an age outside 6-18 or NaN, a non-positive size.
+        InvalidValueError: unknown sex, an age outside 6-18 or NaN, a non-positive size, a
+            non-finite offset.
+        UnknownNameError: an offset for a level the tables do not have.
     """
     sex = check_sex(sex)
     age = check_age(age_years)
     height_m, mass_kg = check_size("height_m", height_m), check_size("mass_kg", mass_kg)
+    offsets = check_offsets(alignment_offset_deg)
     low, high = math.floor(age), math.ceil(age)
     recipe = _whole_age_recipe(sex, low)
     if high != low:
@@ -167,4 +201,4 @@ def recipe_for(
             basis=recipe.basis + f"; subject stature {height_m or recipe.stature_m:.4f} m, "
             f"mass {mass_kg or recipe.mass_kg:.3f} kg, segment fractions kept",
         )
-    return recipe
+    return _offset(recipe, offsets) if offsets else recipe

@@ -4,7 +4,7 @@ Modules, one concept each: :mod:`.knobs` (the registry, ``tables/sweep_knobs.csv
 :mod:`.sampling` (distributions, Monte Carlo and Latin hypercube draws), :mod:`.spec` (specs
 and their cases), :mod:`.records` (what a case runner returns), :mod:`.cache` (each worker's
 models), :mod:`.executors` (in-process, process pool, Dask), :mod:`.store` (Parquet chunks),
-:mod:`.placeholder` (the default case runner until ``pedspine.tasks.run_task`` exists) and
+:mod:`.task_runner` (the default case runner: a task of the library on a pediatric model) and
 :mod:`.run` (``run_sweep``).
 """
 

@@ -13,9 +13,9 @@ import sys
 from pathlib import Path
 
 from .executors import make_executor
-from .placeholder import PlaceholderStandingRunner
 from .spec import Case, SweepSpec, parse_spec
 from .store import ChunkBuffer, ResultStore
+from .task_runner import TaskCaseRunner
 
 #: cases per batch sent to a worker, at most (more batches: finer progress and balance)
 MAX_BATCH = 16
@@ -23,8 +23,9 @@ BATCHES_PER_WORKER = 8
 
 
 def default_case_runner():
-    """The case runner used when none is given (the placeholder until run_task exists)."""
-    return PlaceholderStandingRunner()
+    """The case runner used when none is given: a task of the library on a pediatric model
+    (:mod:`.task_runner`)."""
+    return TaskCaseRunner()
 
 
 def runner_name(runner) -> str:

@@ -203,6 +203,7 @@ def run_task(
     load_scale: float = 1.0,
     solver: tuple | None = None,
     age_years: int | None = None,
+    warm_start: bool = True,
 ) -> TaskRecord:
     """Run ``task`` on ``model``; never raises for an unsolved QP (see ``record.status``).
 
@@ -214,6 +215,8 @@ def run_task(
             share the muscle geometry across tasks).
         age_years: picks the posture row of age-dependent tasks; default the model's
             ``age_years`` attribute if it has one, else the last row.
+        warm_start: start from the reused solver's last solution (False: from cold, so the
+            result does not depend on what the solver solved before, as sweeps need).
 
     Raises:
         PedspineError: the task does not fit the model (unknown coordinate, body, marker,
@@ -224,7 +227,7 @@ def run_task(
     so, q, kept, clamped = solver or task_static_optimization(model, task, age_years=age_years)
     loads = [spec.to_load(model, load_scale) for spec in task.loads]
     t0 = time.perf_counter()
-    result = so.solve(q, loads)
+    result = so.solve(q, loads, warm_start=warm_start)
     elapsed = time.perf_counter() - t0
     forces = {
         n: tuple(float(v) for v in f)
