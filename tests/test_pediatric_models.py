@@ -33,6 +33,7 @@ y up, z right):
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 from dataclasses import dataclass
@@ -149,11 +150,16 @@ def sidecar_forces(path) -> dict[str, float]:
     return {m["name"]: float(m["max_isometric_force_N"]) for m in doc["muscles"]}
 
 
-def urdf_inertials(urdf_path, x) -> dict[str, Inertial]:
-    """Every link's mass, CoM and inertia (ground axes) as yourdfpy reads the URDF."""
+def urdf_inertials(model: Model, x) -> dict[str, Inertial]:
+    """Every link's mass, CoM and inertia (ground axes) as yourdfpy reads the model's URDF
+    (its file, or its text for a model made in memory)."""
     import yourdfpy
 
-    urdf = yourdfpy.URDF.load(str(urdf_path), build_scene_graph=False, load_meshes=False)
+    if model.urdf_path is not None:
+        source = str(model.urdf_path)
+    else:
+        source = io.BytesIO(model.urdf_text.encode("utf-8"))
+    urdf = yourdfpy.URDF.load(source, build_scene_graph=False, load_meshes=False)
     out = {}
     for name, link in urdf.link_map.items():
         if link.inertial is None or name not in x:
@@ -172,7 +178,7 @@ def measure_model(model: Model) -> Measured:
     x = model.body_placements(q)
     mk = model.marker_positions(q)
     forces = {m.name: m.max_isometric_force_N for m in model.sidecar.muscles}
-    return Measured(model.name, x, mk, urdf_inertials(model.urdf_path, x), forces)
+    return Measured(model.name, x, mk, urdf_inertials(model, x), forces)
 
 
 @cache
