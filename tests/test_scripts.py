@@ -51,3 +51,13 @@ def test_bench_frame_measures_both_models():
     figures = load_script("bench_frame").measure(1)
     for name, (total_ms, spinal_ms, qp_ms) in figures.items():
         assert 0 < spinal_ms < total_ms and 0 < qp_ms < total_ms, (name, figures[name])
+
+
+def test_bench_models_prints_its_figures(capsys):
+    """Reduced mode: one model built, one timed call of each load_model kind."""
+    script = load_script("bench_models")
+    assert script.main(["--cases", "male:6", "--workers", "1", "--repeat", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "build of 1 models (1 workers):" in out, out
+    for label in script.LOADS:
+        assert f"load_model {label}: first" in out, out
