@@ -57,10 +57,13 @@ OPENSIM_DEFAULT = ("male_06", "female_06", "male_18", "female_12")
 
 MASS_REL_TOL = 0.001  # total mass against Table A2
 STATURE_REL_TOL = 0.005  # stature against Table A1
+FLOOR_TOL_M = 1e-6  # the lowest calcn/toes origin lies on the ground plane (y = 0) at neutral
 SEGMENT_REL_TOL = 0.005  # segment lengths (Table A1) and masses (Table A2)
 TABLE_A3_REL_TOL = 0.005  # boys' CoM fractions and radii of gyration
 SEGMENTAL_TOL_DEG = 0.1  # intersegmental angles against Table A4
 PELVIS_TOL_DEG = 0.5  # PT, PI, SS against Table A4
+#: the angles are rotations about ground z: the vertebrae's z axes must be ground z at neutral
+SAGITTAL_TILT_TOL_DEG = 1e-6
 #: Table 1 prints lordosis and kyphosis to 0.1 deg: within half its last digit
 TABLE1_ROUNDING_DEG = 0.05
 CSA_REL_TOL = 0.01  # ES, MF, QL (and rising PM) areas against Table A5
@@ -188,6 +191,11 @@ def measured(name: str) -> Measured:
     return measure_model(model)
 
 
+@cache
+def measured_base(sex: str) -> Measured:
+    return measure_model(Model.shipped(f"adult_{sex}"))
+
+
 def composite(m: Measured, bodies) -> tuple[float, np.ndarray, float]:
     """(mass kg, CoM in ground, moment of inertia about ground z through the CoM kg m²)."""
     parts = [m.inertials[b] for b in bodies if b in m.inertials and m.inertials[b].mass_kg > 0]
@@ -216,11 +224,14 @@ def rel_err(got: float, want: float) -> float:
 
 @pytest.mark.parametrize("name", NAMES)
 def test_total_mass_and_stature_are_tables_a1_a2(name):
+    """Sum of the URDF's link masses; stature from the floor (on the ground plane) to the vertex."""
     sex, age = sex_age(name)
     m = measured(name)
     mass = sum(p.mass_kg for p in m.inertials.values())
     want = pt.mass_kg(sex, age)
     assert rel_err(mass, want) < MASS_REL_TOL, f"{name}: total mass {mass:.4f} kg, Table A2 {want}"
+    floor = m.floor_m()
+    assert abs(floor) < FLOOR_TOL_M, f"{name}: the feet stand {floor:.3g} m above the ground plane"
     stature, h = m.stature_m(), pt.height_m(sex, age)
     assert rel_err(stature, h) < STATURE_REL_TOL, f"{name}: stature {stature:.4f} m, Table A1 {h}"
 
@@ -314,6 +325,39 @@ def test_boys_com_and_radii_of_gyration_are_table_a3(name):
     assert not bad, f"{name}: off Table A3: " + "; ".join(bad)
 
 
+#: girls keep the base model's CoM positions and inertias, scaled with mass and length
+KEPT_REL_TOL = 1e-6
+#: limb segments whose Table A3-style fractions a uniform scaling keeps (their ground
+#: orientation at neutral is kept by the alignment; head-neck and trunk axes are not)
+KEPT_LIMB_KEYS = ("upper_leg", "lower_leg", "upper_arm", "forearm")
+
+
+def limb_fractions(m: Measured) -> dict[str, float]:
+    """CoM fraction and transverse radius of gyration / L of each limb segment and side."""
+    out = {}
+    for key in KEPT_LIMB_KEYS:
+        for s in SIDES:
+            p, u, length = a3_axis(m, key, s, hand_length_m=math.nan)
+            mass, com, izz = composite(m, a3_bodies(key, s))
+            out[f"{key}_{s} CoM"] = float((com - p) @ u) / length
+            out[f"{key}_{s} radius of gyration"] = math.sqrt(izz / mass) / length
+    return out
+
+
+@pytest.mark.parametrize("name", [n for n in NAMES if n.startswith("female")])
+def test_girls_keep_the_base_models_limb_com_and_gyration(name):
+    """The paper did not adjust girls' CoM positions and inertias for age (§2.2.1): each limb
+    segment's CoM and radius of gyration, as fractions of its length, are adult_female's."""
+    got = limb_fractions(measured(name))
+    want = limb_fractions(measured_base("female"))
+    bad = [
+        f"{k} {v:.5f} vs {want[k]:.5f}"
+        for k, v in got.items()
+        if rel_err(v, want[k]) >= KEPT_REL_TOL
+    ]
+    assert not bad, f"{name}: differs from adult_female: " + "; ".join(bad)
+
+
 # --- sagittal alignment (Table A4, Table 1) ---------------------------------------------------
 
 
@@ -349,6 +393,10 @@ def test_alignment_is_table_a4(name):
         if abs(got[k] - w) > (PELVIS_TOL_DEG if k in ("PT", "SS", "PI") else SEGMENTAL_TOL_DEG)
     ]
     assert len(want) == 17 + 3, f"{name}: Table A4 has {len(want)} angles"
+    m = measured(name)
+    for body in ("sacrum", *(vertebra_body(lv.split("/")[0]) for lv in table.segmental_deg)):
+        tilt = math.degrees(math.acos(min(1.0, abs(float(m.x[body][2, 2])))))
+        assert tilt < SAGITTAL_TILT_TOL_DEG, f"{name}: {body}'s z axis {tilt:.2g} deg off ground z"
     assert not bad, f"{name}: off Table A4: " + "; ".join(bad)
 
 
@@ -494,9 +542,10 @@ def gravity_by_independent(model: Model, raw: dict[str, float]) -> dict[str, flo
     return out
 
 
-def opensim_worst(name: str) -> dict[str, tuple[float, str]]:
+def opensim_worst(name: str, osim_name: str | None = None) -> dict[str, tuple[float, str]]:
     """Worst (difference, where) of body positions, path lengths and gravity forces between
-    the shipped .osim in OpenSim and the shipped URDF + sidecar in pedspine, at seeded poses."""
+    the shipped .osim in OpenSim and the shipped URDF + sidecar in pedspine, at seeded poses
+    (``osim_name``: another model's .osim, to show the comparison can fail)."""
     import pinocchio as pin
     from test_osim_vs_opensim import pose_both, random_poses
 
@@ -504,7 +553,8 @@ def opensim_worst(name: str) -> dict[str, tuple[float, str]]:
     from pedspine.opensim_peer import OpenSimPeer
 
     model = Model.shipped(name)
-    peer = OpenSimPeer(PEDIATRIC / name / f"{name}.osim")
+    osim_name = osim_name or name
+    peer = OpenSimPeer(PEDIATRIC / osim_name / f"{osim_name}.osim")
     geometry = MuscleGeometry(model)
     nv = model.pin_model.nv
     worst = {"position": (0.0, ""), "length": (0.0, ""), "gravity": (0.0, "")}
@@ -553,3 +603,14 @@ def test_osim_agrees_with_urdf_and_sidecar(name):
 def test_osim_agrees_with_urdf_and_sidecar_every_model(name):
     """As above for the other 22 models (``-m "not slow"`` leaves them out)."""
     check_opensim(name)
+
+
+@requires_opensim
+@pytest.mark.opensim
+def test_osim_comparison_sees_another_model():
+    """The comparison is not blind: male_07's .osim against male_06's URDF + sidecar differs
+    by centimetres in positions and path lengths and by N·m in gravity forces."""
+    worst = opensim_worst("male_06", osim_name="male_07")
+    assert worst["position"][0] > 0.01, worst
+    assert worst["length"][0] > 0.001, worst
+    assert worst["gravity"][0] > 1.0, worst
