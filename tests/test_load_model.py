@@ -52,7 +52,7 @@ def figures(model) -> dict[str, float]:
 def test_whole_age_is_the_shipped_model():
     model = pedspine.load_model("male", 10)
     assert model.name == "male_10"
-    assert model.urdf_path.parent == PEDIATRIC / "male_10", f"male_10: {model.urdf_path}"
+    assert model.urdf_path.parts[-3:-1] == ("pediatric", "male_10"), f"male_10: {model.urdf_path}"
 
 
 def test_fractional_age_lies_between_its_neighbours():

@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import math
 from dataclasses import dataclass
 from functools import cache
@@ -49,7 +48,6 @@ from pedspine import paper_tables as pt
 from pedspine.anatomy import muscle_taxon
 
 PEDIATRIC = REPO / "urdf" / "pediatric"
-BASE = REPO / "urdf" / "base"
 NAMES = [f"{sex}_{age:02d}" for sex in pt.SEXES for age in pt.AGES_YEARS]
 BOYS = [n for n in NAMES if n.startswith("male")]
 #: the models compared with OpenSim outside the ``slow`` mark (the other 22 are marked slow)
@@ -148,11 +146,6 @@ class Measured:
         return float(self.mk["vertex"][1] - self.floor_m())
 
 
-def sidecar_forces(path) -> dict[str, float]:
-    doc = json.loads(path.read_text(encoding="utf-8"))
-    return {m["name"]: float(m["max_isometric_force_N"]) for m in doc["muscles"]}
-
-
 def urdf_inertials(model: Model, x) -> dict[str, Inertial]:
     """Every link's mass, CoM and inertia (ground axes) as yourdfpy reads the model's URDF
     (its file, or its text for a model made in memory)."""
@@ -187,7 +180,8 @@ def measure_model(model: Model) -> Measured:
 @cache
 def measured(name: str) -> Measured:
     model = Model.shipped(name)
-    assert model.urdf_path.parent == PEDIATRIC / name, f"{name}: loaded from {model.urdf_path}"
+    shipped_in = model.urdf_path.parts[-3:-1]  # the repository's urdf/ or an installed copy
+    assert shipped_in == ("pediatric", name), f"{name}: loaded from {model.urdf_path}"
     return measure_model(model)
 
 
@@ -483,7 +477,7 @@ def test_other_fascicles_carry_their_table_a5_factor(name):
     adult_SEX, the same sex) times its group's Table A5 factor."""
     sex, age = sex_age(name)
     forces = measured(name).forces_N
-    base = sidecar_forces(BASE / f"adult_{sex}" / f"adult_{sex}.sidecar.json")
+    base = measured_base(sex).forces_N
     assert set(forces) == set(base), f"{name}: fascicles differ from adult_{sex}'s"
     factors = pt.strength_factors(sex, age)
     bad, checked = [], 0
