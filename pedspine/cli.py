@@ -233,6 +233,54 @@ def _add_tasks(sub) -> None:
     p.set_defaults(func=_tasks)
 
 
+def _validate(args: argparse.Namespace) -> int:
+    """``pedspine validate``: SIGTERM and Ctrl-C stop it; finished models stay on disk."""
+    import signal
+
+    from .models.catalogue import SHIPPED, parse_cases
+    from .studies.validate import validate
+
+    def stop(signum, frame):
+        raise KeyboardInterrupt(signal.Signals(signum).name)
+
+    cases = parse_cases(args.models) if args.models else list(SHIPPED)
+    previous = signal.signal(signal.SIGTERM, stop)
+    try:
+        run = validate(cases, args.out, workers=args.workers, progress=not args.no_progress)
+    except KeyboardInterrupt:
+        print(f"pedspine validate: interrupted; finished models kept in {args.out}/records "
+              "(run again to complete)", file=sys.stderr)  # fmt: skip
+        return 130
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    print(
+        f"computed {len(run.computed)} models, reused {len(run.reused)}: "
+        f"{', '.join(run.computed) or '-'} | reused: {', '.join(run.reused) or '-'}"
+    )
+    print(f"{run.failures} failed tasks; tables in {run.out_dir / 'tables'}; report {run.report}")
+    print(f"total time {run.elapsed_s:.1f} s")
+    return 0
+
+
+def _add_validate(sub) -> None:
+    p = sub.add_parser(
+        "validate",
+        help="run the reference paper's validation studies (MTMS, LDC, IDP, TMA) and report",
+        description="Run every validation study of the reference paper (2.3) on the pediatric "
+        "models: maximal trunk muscle strength (all models; exact and 10 N steps), lumbar disc "
+        "compression (11-year-olds), intradiscal pressure and trunk muscle activity "
+        "(18-year-olds). Writes per-model records (resumable), tidy CSV tables, PNG figures "
+        "and a self-contained report.html into --out, and prints the total time.",
+    )
+    p.add_argument("--models", default=None,
+                   help="a subset, e.g. male:10,female:10 (default: all 26); a study runs on "
+                   "the selected models of its ages")  # fmt: skip
+    p.add_argument("--out", default="validation", help="output folder (default: ./validation)")
+    p.add_argument("--workers", type=int, default=None, help="processes (default: one per core)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_validate)
+
+
 #: One function per subcommand, each adding its parser to the subparsers.
 SUBCOMMANDS = (
     _add_import_osim,
@@ -242,6 +290,7 @@ SUBCOMMANDS = (
     _add_sweep,
     _add_view,
     _add_tasks,
+    _add_validate,
 )
 
 

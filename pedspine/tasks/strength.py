@@ -17,7 +17,13 @@ ones. Static optimisation solves exactly when that constraint set is not empty.
   solves: ``"lp"`` (default) decides feasibility of the QP's constraints exactly by a linear
   programme; ``"qp"`` runs the static optimisation itself (:func:`~.run.run_task`) and takes
   its status. ProxQP needs up to tens of seconds near the limit, and may call a barely
-  feasible problem infeasible, hence the default.
+  feasible problem infeasible, hence the default. ``"interval"`` asks no oracle per step: it
+  derives the protocol's outcome from the feasible interval (:func:`feasible_interval`).
+* Feasibility is monotone in the force between its ends: the forces F for which some x meets
+  ``A x = b0 + F d`` within the bounds are the projection of a polyhedron onto F, a convex set,
+  i.e. one interval [F_lo, F_hi] (or empty). So every step in [F_lo, F_hi] solves and every
+  other step fails; the protocol's outcome follows from F_lo and F_hi (two LPs at most) instead
+  of one LP per step (``tests/test_task_strength.py`` checks both agree on the models).
 * The protocol's bias: it reports the largest multiple of the step below the exact limit, so it
   underestimates by ``exact - steps`` in [0, step) N (on average half a step, 5 N).
 """
@@ -36,7 +42,7 @@ from ..statics.problem import UNBOUNDED
 from .run import run_task, task_static_optimization
 from .task import Task
 
-ORACLES = ("lp", "qp")
+ORACLES = ("lp", "qp", "interval")
 
 
 @dataclass(frozen=True)
@@ -94,7 +100,7 @@ class StrengthRecord:
 class StrengthProblem:
     """The feasibility problem of one strength task on one model: ``b(F) = b0 + F d``."""
 
-    def __init__(self, model: Model, task: Task, *, age_years: int | None = None):
+    def __init__(self, model: Model, task: Task, *, age_years: int | None = None, base=None):
         if task.strength is None:
             raise InvalidValueError(f"task {task.name!r}", "no [strength] table", "an MTMS task")
         scaled = [s.name for s in task.loads if s.scaled]
@@ -103,7 +109,7 @@ class StrengthProblem:
                 f"scaled loads of task {task.name!r}", scaled, f"only {task.strength.load!r}"
             )
         self.model, self.task, self.age_years = model, task, age_years
-        self.solver = task_static_optimization(model, task, age_years=age_years)
+        self.solver = task_static_optimization(model, task, age_years=age_years, base=base)
         self.spec = task.load(task.strength.load)
         p0, p1 = self._problem(0.0), self._problem(1.0)
         self.A, self.b0, self.d = p0.A.tocsc(), p0.b, p1.b - p0.b
@@ -136,18 +142,29 @@ class StrengthProblem:
                           solver=self.solver, age_years=self.age_years)  # fmt: skip
         return record.solved
 
-    def exact(self) -> ExactStrength:
-        """The largest feasible force in [0, max_N] (one LP)."""
+    def _extreme_force(self, sense: float):
+        """linprog result of optimising the force (sense -1: largest, +1: smallest) in
+        [0, max_N]."""
         from scipy.optimize import linprog
 
-        t0 = time.perf_counter()
         n = self.A.shape[1]
         A = sp.hstack([self.A, -sp.csc_matrix(self.d.reshape(-1, 1))]).tocsc()
         c = np.zeros(n + 1)
-        c[-1] = -1.0
+        c[-1] = sense
         max_N = self.task.strength.max_N  # type: ignore[union-attr]
-        res = linprog(c, A_eq=A, b_eq=self.b0, bounds=[*self.bounds, (0.0, max_N)],
-                      method="highs")  # fmt: skip
+        return linprog(c, A_eq=A, b_eq=self.b0, bounds=[*self.bounds, (0.0, max_N)],
+                       method="highs")  # fmt: skip
+
+    def lowest_feasible_N(self) -> float:
+        """The smallest feasible force in [0, max_N] (one LP); inf when none is."""
+        res = self._extreme_force(+1.0)
+        return float(res.x[-1]) if res.status == 0 else float("inf")
+
+    def exact(self) -> ExactStrength:
+        """The largest feasible force in [0, max_N] (one LP)."""
+        t0 = time.perf_counter()
+        res = self._extreme_force(-1.0)
+        max_N = self.task.strength.max_N  # type: ignore[union-attr]
         elapsed = time.perf_counter() - t0
         if res.status != 0:
             return ExactStrength(0.0, "infeasible at 0 N", (), elapsed)
@@ -159,14 +176,36 @@ class StrengthProblem:
         return ExactStrength(force, status, tuple(top), elapsed)
 
 
-def step_strength(problem: StrengthProblem, *, oracle: str = "lp") -> StepStrength:
+def feasible_interval(problem: StrengthProblem, exact: ExactStrength) -> tuple[float, float]:
+    """(F_lo, F_hi): the forces in [0, max_N] static optimisation can hold form this interval
+    (convex, see module); F_lo is only computed (one LP) when the first step is infeasible."""
+    if exact.status == "infeasible at 0 N":
+        return float("inf"), float("-inf")
+    step = problem.task.strength.step_N  # type: ignore[union-attr]
+    if exact.force_N >= step and problem.feasible(step):
+        return 0.0, exact.force_N  # F_lo <= step: every step up to F_hi is inside
+    return problem.lowest_feasible_N(), exact.force_N
+
+
+def step_strength(
+    problem: StrengthProblem, *, oracle: str = "lp", exact: ExactStrength | None = None
+) -> StepStrength:
     """The paper's protocol: raise the force by ``step_N`` until static optimisation fails
-    ``consecutive_failures`` times in a row; the highest force that solved (0 if none)."""
+    ``consecutive_failures`` times in a row; the highest force that solved (0 if none).
+
+    ``oracle="interval"`` decides each step by membership of :func:`feasible_interval`
+    (``exact``: the problem's :meth:`~StrengthProblem.exact`, computed when None)."""
     if oracle not in ORACLES:
         raise InvalidValueError("strength oracle", oracle, f"one of {ORACLES}")
     spec = problem.task.strength
-    ask = problem.feasible if oracle == "lp" else problem.solves
     t0 = time.perf_counter()
+    if oracle == "interval":
+        lo, hi = feasible_interval(problem, exact or problem.exact())
+
+        def ask(force: float) -> bool:
+            return lo <= force <= hi
+    else:
+        ask = problem.feasible if oracle == "lp" else problem.solves
     steps, best, failures, k = [], 0.0, 0, 1
     while failures < spec.consecutive_failures and k * spec.step_N <= spec.max_N:  # type: ignore[union-attr]
         force = k * spec.step_N  # type: ignore[union-attr]
@@ -178,10 +217,17 @@ def step_strength(problem: StrengthProblem, *, oracle: str = "lp") -> StepStreng
 
 
 def strength(
-    model: Model, task: Task, *, age_years: int | None = None, oracle: str = "lp"
+    model: Model,
+    task: Task,
+    *,
+    age_years: int | None = None,
+    oracle: str = "lp",
+    base=None,
 ) -> StrengthRecord:
-    """Exact and step-protocol strength of ``task`` on ``model``."""
-    problem = StrengthProblem(model, task, age_years=age_years)
-    return StrengthRecord(
-        model.name, task.name, problem.exact(), step_strength(problem, oracle=oracle)
-    )
+    """Exact and step-protocol strength of ``task`` on ``model`` (``base``: a
+    :class:`~pedspine.statics.static_optimization.StaticOptimization` of ``model`` to share
+    muscle geometry with, as in :func:`~.run.task_static_optimization`)."""
+    problem = StrengthProblem(model, task, age_years=age_years, base=base)
+    exact = problem.exact()
+    steps = step_strength(problem, oracle=oracle, exact=exact)
+    return StrengthRecord(model.name, task.name, exact, steps)

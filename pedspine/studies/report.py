@@ -1,0 +1,168 @@
+"""The validation report: figures (PNG), CSV tables and one self-contained ``report.html``.
+
+``report.html`` embeds every figure (base64 PNG) and a summary of every table, lists them by
+name at the top, says what is compared with what and which in vivo data are not available to
+us, the known deviations from the paper's set-up, the software versions and the run time. The
+full tidy tables are the CSV files beside it (``tables/*.csv``).
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import platform
+import time
+from importlib import metadata
+from pathlib import Path
+
+from .figures import FIGURES
+
+PACKAGES = ("pedspine", "pin", "proxsuite", "numpy", "scipy", "pandas", "matplotlib")
+
+COMPARISON = """<p>What is compared with what: the reference paper (Schmid et al. 2020, 2.3)
+compared each study's predictions with in vivo measurements by Pearson's r and a regression
+line. Almost none of those measurements are public (only abstracts were reachable): no per-age
+strength values (Andersen &amp; Henckel 1987, Peltonen et al. 1998; Sinaki et al. 1996's
+regression equations), no per-level disc height changes (Neuschwander et al. 2010), no pressures
+or EMG values (Schultz et al. 1982, Polga et al. 2004). So no correlation is computed here; the
+only in vivo number drawn is the range of all subjects of Sinaki et al. 1996 (80-774 N, from its
+abstract, <code>tables/in_vivo_public.csv</code>). The paper's own model results are printed
+only as correlations with those data (3.2) and figures (captions only in the text available to
+us), so no model number of the paper can be compared either. What is compared: exact strength
+with the paper's 10 N step protocol (bias), sexes and ages with each other, loaded with unloaded
+conditions.</p>"""
+
+DEVIATIONS = """<ul>
+<li>LDC: the 4 kg backpack is run with 16.6 N per side as printed; 19.6 N (half of 4 kg's
+weight) may have been meant. Compression is reported, not disc height change: the paper's
+Markolf (1972) force-displacement curve is not available to us.</li>
+<li>Sex weighting (<code>tables/study_sex_weights.csv</code>): LDC 3:5 male:female
+(Neuschwander et al. 2010: 3 boys, 5 girls); IDP and TMA 1:1, because the sex ratios of
+Schultz et al. 1982 and Polga et al. 2004 are not available to us. MTMS: sexes separately, as
+in the paper.</li>
+<li>The models are the shipped whole-age models, not scaled to each in vivo study's subjects'
+height and mass (not available to us).</li>
+<li>MTMS feasibility: muscles and supports must hold every coordinate a muscle crosses and the
+joint to ground (<code>docs/tasks.md</code>); the step protocol's outcome is derived exactly
+from the feasible interval of the force (two LPs at most, <code>docs/validation.md</code>). A
+model that cannot hold the pose without any test force is reported as
+<code>infeasible at 0 N</code> (strength 0).</li>
+<li>TMA fascicles (<code>tables/tma_fascicles.csv</code>): Schultz et al. 1982's electrode
+sites are not available to us; the choices and reasons are listed below.</li>
+</ul>"""
+
+
+def _versions() -> str:
+    items = []
+    for name in PACKAGES:
+        try:
+            items.append(f"{name} {metadata.version(name)}")
+        except metadata.PackageNotFoundError:
+            items.append(f"{name} (not installed)")
+    return ", ".join([f"Python {platform.python_version()}", *items])
+
+
+def _img(path: Path) -> str:
+    return base64.b64encode(path.read_bytes()).decode("ascii")
+
+
+def write_figures(tables, fig_dir: Path) -> dict[str, Path]:
+    """Write every figure of :data:`FIGURES` as PNG; stem -> path."""
+    import matplotlib.pyplot as plt
+
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    out = {}
+    for stem, (make, _) in FIGURES.items():
+        fig = make(tables)
+        path = fig_dir / f"{stem}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        out[stem] = path
+    return out
+
+
+def summaries(tables) -> dict[str, tuple[str, object]]:
+    """Table name -> (caption, a compact DataFrame) for the report."""
+    import pandas as pd
+
+    from ..data import load_table
+
+    m = tables["MTMS"]
+    mtms = m[m["quantity"] != "bias_N"].pivot_table(
+        index=["sex", "age_years"], columns=["task", "quantity"], values="value"
+    )
+    ldc = tables["LDC"][tables["LDC"]["quantity"] == "compression_pct_of_standing"].pivot_table(
+        index=["task", "level"], columns="sex", values="value", sort=False
+    )
+    i = tables["IDP"]
+    idp = i[i["quantity"] == "idp_region_MPa"].pivot_table(
+        index=["level", "task"], columns="sex", values="value", sort=False
+    )
+    t = tables["TMA"]
+    tma = t[t["quantity"] == "activation_pct_of_relaxed"].pivot_table(
+        index="task", columns=["level", "sex"], values="value", sort=False
+    )
+    return {
+        "mtms": ("MTMS (N): exact and 10 N steps by sex and age", mtms),
+        "ldc": ("LDC: compression, % of unloaded standing", ldc),
+        "idp": ("IDP (MPa) by region and Table 2 task", idp),
+        "tma": ("TMA: activation, % of relaxed standing", tma),
+        "failures": ("Failed tasks (each recorded, the others ran)", tables["failures"]),
+        "tma_fascicles": ("TMA fascicles and why (tables/tma_fascicles.csv)",
+                          pd.DataFrame(load_table("tma_fascicles"))),
+        "study_sex_weights": ("Male:female weights (tables/study_sex_weights.csv)",
+                              pd.DataFrame(load_table("study_sex_weights"))),
+    }  # fmt: skip
+
+
+def _table_html(name: str, caption: str, frame) -> str:
+    body = frame.to_html(float_format=lambda v: f"{v:.3g}", na_rep="-", border=0)
+    return f'<h3 id="table-{name}">Table {name}: {html.escape(caption)}</h3>\n{body}'
+
+
+def _contents(figures, tables) -> str:
+    figs = "".join(f'<li><a href="#fig-{s}">{s}.png</a>: {html.escape(FIGURES[s][1])}</li>'
+                   for s in figures)  # fmt: skip
+    tabs = "".join(f'<li><a href="#table-{n}">{n}</a>: {html.escape(c)}</li>'
+                   for n, (c, _) in tables.items())  # fmt: skip
+    return f"<h2>Contents</h2><p>Figures</p><ul>{figs}</ul><p>Tables</p><ul>{tabs}</ul>"
+
+
+def _header(run, jobs) -> str:
+    models = ", ".join(j.model_name for j in jobs)
+    written = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+    return (
+        f"<h1>pedspine validation report</h1><p>Written {written};"
+        f" run time {run.elapsed_s:.1f} s before the report ({len(run.computed)} models "
+        f"computed, {len(run.reused)} reused from earlier chunks); {run.failures} failed "
+        f"tasks.</p><p>Models: {html.escape(models)}</p><p>Software: {_versions()}</p>"
+        "<p>CSV tables beside this file: tables/mtms.csv, ldc.csv, idp.csv, tma.csv, "
+        "failures.csv (tidy: sex, age, task, level, quantity, value, unit, status).</p>"
+    )
+
+
+def write_report(run, jobs) -> Path:
+    """Write figures and report.html into ``run.out_dir``; the report's path."""
+    figures = write_figures(run.tables, run.out_dir / "figures")
+    tables = summaries(run.tables)
+    parts = [
+        _header(run, jobs),
+        _contents(figures, tables),
+        COMPARISON,
+        "<h2>Known deviations from the paper's set-up</h2>",
+        DEVIATIONS,
+        "<h2>Figures</h2>",
+    ]
+    for stem, path in figures.items():
+        parts.append(f'<h3 id="fig-{stem}">{stem}.png</h3><p>{html.escape(FIGURES[stem][1])}</p>'
+                     f'<img alt="{stem}" src="data:image/png;base64,{_img(path)}">')  # fmt: skip
+    parts.append("<h2>Tables</h2>")
+    parts += [_table_html(n, c, f) for n, (c, f) in tables.items()]
+    style = ("<style>body{font-family:sans-serif;max-width:1100px;margin:auto}"
+             "table{border-collapse:collapse;font-size:11px}td,th{padding:2px 6px;"
+             "border-bottom:1px solid #ddd}img{max-width:100%}</style>")  # fmt: skip
+    text = (f'<!DOCTYPE html><html><head><meta charset="utf-8"><title>pedspine validation'
+            f"</title>{style}</head><body>{''.join(parts)}</body></html>")  # fmt: skip
+    path = run.out_dir / "report.html"
+    path.write_text(text, encoding="utf-8")
+    return path

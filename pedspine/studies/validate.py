@@ -1,0 +1,242 @@
+"""``pedspine validate``: every study on its models, in worker processes, resumable.
+
+* The plan: each model (sex, age) runs the tasks of every study whose ``AGES`` holds its age
+  (MTMS on all 26; LDC on the 11-year-olds; IDP and TMA on the 18-year-olds).
+* A process pool over models: each worker loads its model once and builds one
+  :class:`~pedspine.statics.static_optimization.StaticOptimization`, reused by every task
+  (:meth:`~pedspine.statics.static_optimization.StaticOptimization.with_actuators`).
+* A task that raises is recorded (``kind="error"`` rows, :class:`~.records.TaskError`) and the
+  others go on; a model that fails to load records an error for each of its tasks.
+* Each model's rows are written to ``OUT/records/MODEL.csv`` as soon as it finishes (written
+  to a temporary file and renamed, so a chunk is whole or absent): an interrupted run keeps what
+  it finished, and a re-run computes only the models whose chunk is missing or lacks a task of
+  the plan.
+* Then the study tables (``OUT/tables/*.csv``), figures and ``report.html`` (:mod:`.report`).
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..exceptions import OutputPathError
+from . import STUDIES
+from .records import TaskError, record_rows
+
+RECORDS = "records"
+
+
+@dataclass(frozen=True)
+class Job:
+    """One model's work: (sex, age in years) and the tasks to run (names or task-file paths)."""
+
+    sex: str
+    age_years: int
+    tasks: tuple[str, ...]
+
+    @property
+    def model_name(self) -> str:
+        return f"{self.sex}_{self.age_years:02d}"
+
+
+@dataclass
+class ValidationRun:
+    """What :func:`validate` did: the tables, the models computed and reused, the time."""
+
+    out_dir: Path
+    tables: dict
+    computed: list[str] = field(default_factory=list)
+    reused: list[str] = field(default_factory=list)
+    failures: int = 0
+    elapsed_s: float = 0.0
+    report: Path | None = None
+
+
+def study_tasks(age_years: int) -> tuple[str, ...]:
+    """The tasks of every study run at ``age_years``, in study order, without repeats."""
+    tasks: list[str] = []
+    for study in STUDIES:
+        if study.AGES is None or age_years in study.AGES:
+            tasks += [t for t in study.TASKS if t not in tasks]
+    return tuple(tasks)
+
+
+def plan(cases: Sequence[tuple[str, int]]) -> list[Job]:
+    """One job per (sex, age) case with its studies' tasks."""
+    return [Job(sex, int(age), study_tasks(int(age))) for sex, age in cases]
+
+
+def _load(name: str):
+    from ..tasks import load_task, load_task_file
+
+    return load_task_file(Path(name)) if name.endswith(".toml") else load_task(name)
+
+
+def _run_one(model, base, name: str) -> list[dict]:
+    from ..tasks import run_task, strength, task_static_optimization
+
+    try:
+        task = _load(name)
+        if task.strength is not None:
+            record = strength(model, task, oracle="interval", base=base)
+            return record_rows(record, study=task.study)
+        solver = task_static_optimization(model, task, base=base)
+        return record_rows(run_task(model, task, solver=solver))
+    except Exception as exc:  # a failed task is recorded, the others go on
+        return record_rows(TaskError(model.name, name, "", type(exc).__name__, str(exc)))
+
+
+def run_job(job: Job) -> tuple[str, list[dict], float]:
+    """(model name, tidy rows of every task, seconds): the worker's function."""
+    from ..models import load_model
+    from ..statics.static_optimization import StaticOptimization
+
+    t0 = time.perf_counter()
+    try:
+        model = load_model(job.sex, job.age_years)
+        base = StaticOptimization(model)
+    except Exception as exc:  # the model itself failed: every task records it
+        errors = [TaskError(job.model_name, t, "", type(exc).__name__, str(exc)) for t in job.tasks]
+        return job.model_name, [r for e in errors for r in record_rows(e)], time.perf_counter() - t0
+    rows = [row for name in job.tasks for row in _run_one(model, base, name)]
+    return job.model_name, rows, time.perf_counter() - t0
+
+
+def _chunk(out_dir: Path, model_name: str) -> Path:
+    return out_dir / RECORDS / f"{model_name}.csv"
+
+
+def write_chunk(out_dir: Path, model_name: str, rows: list[dict]) -> Path:
+    """Write one model's rows whole or not at all (temporary file, then rename)."""
+    path = _chunk(out_dir, model_name)
+    tmp = path.with_suffix(".csv.tmp")
+    import pandas as pd
+
+    from .records import COLUMNS
+
+    pd.DataFrame(rows, columns=list(COLUMNS)).to_csv(tmp, index=False)
+    os.replace(tmp, path)
+    return path
+
+
+def read_chunks(out_dir: Path, names: Sequence[str]):
+    """The records frame of the chunks of ``names`` that exist."""
+    import pandas as pd
+
+    from .records import COLUMNS
+
+    parts = [pd.read_csv(_chunk(out_dir, n), keep_default_na=False, na_values=[""])
+             for n in names if _chunk(out_dir, n).is_file()]  # fmt: skip
+    if not parts:
+        return pd.DataFrame(columns=list(COLUMNS))
+    frame = pd.concat(parts, ignore_index=True)
+    frame["note"] = frame["note"].fillna("")
+    return frame
+
+
+def _done(out_dir: Path, job: Job) -> bool:
+    """Whether the job's chunk exists and holds every task of the job."""
+    import pandas as pd
+
+    path = _chunk(out_dir, job.model_name)
+    if not path.is_file():
+        return False
+    return set(job.tasks) <= set(pd.read_csv(path, usecols=["task"])["task"])
+
+
+def _worker_init() -> None:
+    """Workers leave Ctrl-C to the main process and die on SIGTERM (pool.terminate)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def _results(todo: list[Job], workers: int):
+    """Yield run_job's results as they complete (in this process when workers == 1)."""
+    if workers <= 1 or len(todo) <= 1:
+        yield from map(run_job, todo)
+        return
+    import multiprocessing
+
+    pool = multiprocessing.get_context().Pool(min(workers, len(todo)), _worker_init)
+    try:
+        yield from pool.imap_unordered(run_job, todo)
+        pool.close()
+    finally:
+        pool.terminate()
+        pool.join()
+
+
+def _progress(total: int, enabled: bool):
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="model", desc="validate", disable=not enabled, file=sys.stderr)
+
+
+def run_jobs(jobs: Sequence[Job], out_dir: Path, *, workers: int, progress: bool) -> tuple:
+    """Run the jobs whose chunk is missing; (computed names, reused names)."""
+    (out_dir / RECORDS).mkdir(parents=True, exist_ok=True)
+    todo = [j for j in jobs if not _done(out_dir, j)]
+    reused = [j.model_name for j in jobs if j not in todo]
+    todo.sort(key=lambda j: -len(j.tasks))  # longest first: the pool ends together
+    computed = []
+    with _progress(len(todo), progress) as bar:
+        for name, rows, _ in _results(todo, workers):
+            write_chunk(out_dir, name, rows)
+            computed.append(name)
+            bar.set_postfix_str(name)
+            bar.update()
+    return computed, reused
+
+
+def study_tables(frame) -> dict:
+    """Study name -> its tidy table, plus ``failures`` (every error row)."""
+    tables = {study.STUDY: study.table(frame) for study in STUDIES}
+    failed = frame[frame["status"] == "error"][["model", "task", "name", "note"]]
+    tables["failures"] = failed.rename(columns={"name": "error", "note": "message"})
+    return tables
+
+
+def _out_dir(out_dir) -> Path:
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise OutputPathError("output folder", out, "a folder (or a path to create)")
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def validate(
+    cases: Sequence[tuple[str, int]],
+    out_dir,
+    *,
+    workers: int | None = None,
+    jobs: Sequence[Job] | None = None,
+    progress: bool = True,
+    report: bool = True,
+) -> ValidationRun:
+    """Run the studies on ``cases`` ((sex, age) pairs) into ``out_dir``; see module.
+
+    ``jobs`` replaces the plan of ``cases`` (e.g. a task-file path among the tasks);
+    ``workers`` processes (default one per core)."""
+    t0 = time.perf_counter()
+    out = _out_dir(out_dir)
+    jobs = list(jobs) if jobs is not None else plan(cases)
+    computed, reused = run_jobs(jobs, out, workers=workers or os.cpu_count() or 1,
+                                progress=progress)  # fmt: skip
+    frame = read_chunks(out, [j.model_name for j in jobs])
+    tables = study_tables(frame)
+    (out / "tables").mkdir(exist_ok=True)
+    for name, table in tables.items():
+        table.to_csv(out / "tables" / f"{name.lower()}.csv", index=False)
+    run = ValidationRun(out, tables, computed, reused, failures=len(tables["failures"]))
+    if report:
+        from .report import write_report
+
+        run.elapsed_s = time.perf_counter() - t0
+        run.report = write_report(run, jobs)
+    run.elapsed_s = time.perf_counter() - t0
+    return run
