@@ -85,4 +85,5 @@ def study_frame(study: str, rows):
     for col in STUDY_COLUMNS:
         if col not in table:
             table[col] = "" if col in ("level", "note") else np.nan
+    table[["level", "note"]] = table[["level", "note"]].fillna("")
     return table[list(STUDY_COLUMNS)].reset_index(drop=True)

@@ -120,6 +120,19 @@ def _table_html(name: str, caption: str, frame) -> str:
     return f'<h3 id="table-{name}">Table {name}: {html.escape(caption)}</h3>\n{body}'
 
 
+def studies_run(jobs) -> str:
+    """Which models ran each study, or why it did not run (its ages not selected)."""
+    from . import STUDIES
+
+    items = []
+    for study in STUDIES:
+        names = [j.model_name for j in jobs if set(study.TASKS) <= set(j.tasks)]
+        ages = "all" if study.AGES is None else ", ".join(map(str, study.AGES))
+        ran = ", ".join(names) if names else "not run: no selected model of its age"
+        items.append(f"<li>{study.STUDY} (ages {ages}): {html.escape(ran)}</li>")
+    return f"<h2>Studies run</h2><ul>{''.join(items)}</ul>"
+
+
 def _contents(figures, tables) -> str:
     figs = "".join(f'<li><a href="#fig-{s}">{s}.png</a>: {html.escape(FIGURES[s][1])}</li>'
                    for s in figures)  # fmt: skip
@@ -148,6 +161,7 @@ def write_report(run, jobs) -> Path:
     parts = [
         _header(run, jobs),
         _contents(figures, tables),
+        studies_run(jobs),
         COMPARISON,
         "<h2>Known deviations from the paper's set-up</h2>",
         DEVIATIONS,

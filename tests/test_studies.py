@@ -1,0 +1,181 @@
+"""The four validation studies' tables (pedspine.studies) on a reduced set of models.
+
+Expected values are recomputed here from the records (spinal loads, activations, LP feasibility)
+and from the tables' CSV files read with the csv module, never taken from the study code.
+"""
+
+from __future__ import annotations
+
+import csv
+
+import numpy as np
+import pytest
+
+from pedspine import load_model
+from pedspine.data import tables_dir
+from pedspine.statics.static_optimization import StaticOptimization
+from pedspine.studies import idp, ldc, mtms, records_frame, tma
+from pedspine.tasks import load_task, run_task, strength, task_static_optimization
+from pedspine.tasks.strength import StrengthProblem, step_strength
+
+#: the paper's equation (1) correction factor, IDP = F / (CSA x 0.66) (Schmid et al. 2020, 2.3.3)
+PAPER_CORRECTION = 0.66
+#: Neuschwander et al. 2010: 3 boys and 5 girls (the study's abstract)
+LDC_MALE, LDC_FEMALE = 3, 5
+
+
+def _csv(name):
+    with (tables_dir() / f"{name}.csv").open(newline="", encoding="utf-8") as fh:
+        return list(csv.DictReader(fh))
+
+
+def _run(sex, age, tasks):
+    model = load_model(sex, age)
+    base = StaticOptimization(model)
+    out = []
+    for name in tasks:
+        task = load_task(name)
+        out.append(run_task(model, task, solver=task_static_optimization(model, task, base=base)))
+    return out
+
+
+@pytest.fixture(scope="module")
+def idp_records():
+    return {sex: _run(sex, 18, idp.TASKS) for sex in ("male", "female")}
+
+
+@pytest.fixture(scope="module")
+def ldc_records():
+    return {sex: _run(sex, 11, ldc.TASKS) for sex in ("male", "female")}
+
+
+def _value(table, **where):
+    rows = table
+    for key, value in where.items():
+        rows = rows[rows[key] == value]
+    assert len(rows) == 1, (where, len(rows))
+    return float(rows["value"].iloc[0])
+
+
+def test_idp_is_compression_over_endplate_area_times_0_66(idp_records):
+    """Every level's IDP equals F_comp / (CSA x 0.66) with F_comp from the record's spinal
+    loads and CSA from the CSV files; regions are the mean of their levels; 1:1 weighting."""
+    records = [r for rs in idp_records.values() for r in rs]
+    table = idp.table(records_frame(records))
+    plate = {r["level"]: r["endplate"] for r in _csv("idp_levels")}
+    area_cm2 = {(r["level"], r["sex"]): float(r["area_cm2"]) for r in _csv("endplate_areas")}
+    checked = 0
+    expected_region = {}
+    for sex, recs in idp_records.items():
+        for rec in recs:
+            assert rec.solved, (sex, rec.task_name, rec.status)
+            for lv in rec.spinal_loads:
+                cm2 = area_cm2.get((plate[lv.label], sex)) or area_cm2[(plate[lv.label], "any")]
+                want_MPa = lv.compression_N / (cm2 * 1e-4 * PAPER_CORRECTION) / 1e6
+                got = _value(table, sex=sex, task=rec.task_name, level=lv.label,
+                             quantity="idp_MPa")  # fmt: skip
+                assert got == pytest.approx(want_MPa, rel=1e-12)
+                expected_region.setdefault((sex, rec.task_name, plate[lv.label]), []).append(
+                    want_MPa
+                )
+                checked += 1
+    assert checked == 2 * (10 * 1 + 8 * 4)  # Schultz: L3/L4; Polga: four thoracic levels
+    mid = "mid-thoracic T6/T7-T7/T8"
+    for sex in ("male", "female"):
+        want = np.mean(expected_region[(sex, "idp_polga_08_trunk_flexion_10kg", "T7-T8")])
+        got = _value(table, sex=sex, task="idp_polga_08_trunk_flexion_10kg", level=mid,
+                     quantity="idp_region_MPa")  # fmt: skip
+        assert got == pytest.approx(want)
+    lumbar = table[(table["quantity"] == "idp_region_MPa") & (table["level"] == "lumbar L3/L4")]
+    for task, g in lumbar.groupby("task"):
+        by_sex = dict(zip(g["sex"], g["value"], strict=True))
+        assert by_sex["weighted"] == pytest.approx((by_sex["male"] + by_sex["female"]) / 2), task
+    assert (table["status"] == "solved").all()
+
+
+def test_ldc_compression_rises_with_backpack_mass_at_every_level(ldc_records):
+    table = ldc.table(records_frame([r for rs in ldc_records.values() for r in rs]))
+    for sex, recs in ldc_records.items():
+        comp = {r.task_name: {lv.label: lv.compression_N for lv in r.spinal_loads} for r in recs}
+        for level in ldc.LEVELS:
+            loads = [comp[t][level] for t in ldc.BACKPACKS]  # 4, 8, 12 kg
+            assert loads[0] > comp[ldc.BASELINE][level], (sex, level)
+            assert loads[0] < loads[1] < loads[2], (sex, level, loads)
+            for task in ldc.BACKPACKS:
+                got = _value(table, sex=sex, task=task, level=level,
+                             quantity="compression_pct_of_standing")  # fmt: skip
+                assert got == pytest.approx(100 * comp[task][level] / comp[ldc.BASELINE][level])
+    pct = table[table["quantity"] == "compression_pct_of_standing"]
+    for (task, level), g in pct.groupby(["task", "level"]):
+        v = dict(zip(g["sex"], g["value"], strict=True))
+        want = (LDC_MALE * v["male"] + LDC_FEMALE * v["female"]) / (LDC_MALE + LDC_FEMALE)
+        assert v["weighted"] == pytest.approx(want), (task, level)
+
+
+def test_tma_is_the_left_right_mean_of_the_chosen_fascicles_over_relaxed(idp_records):
+    chosen = {r["muscle"]: r["fascicles"].split() for r in _csv("tma_fascicles")}
+    assert set(chosen) == {"ES", "RA", "OBL"}
+    assert all(r["reason"].strip() for r in _csv("tma_fascicles"))
+    table = tma.table(records_frame([r for rs in idp_records.values() for r in rs]))
+    for sex, recs in idp_records.items():
+        act = {}
+        for rec in recs:
+            if rec.task_name not in tma.TASKS:
+                continue
+            a = dict(zip(rec.result.muscle_names, rec.result.activations, strict=True))
+            for muscle, stems in chosen.items():
+                sides = [np.mean([a[f"{s}_{side}"] for s in stems]) for side in ("r", "l")]
+                act[(rec.task_name, muscle)] = np.mean(sides)
+        for (task, muscle), value in act.items():
+            got = _value(table, sex=sex, task=task, level=muscle, quantity="activation")
+            assert got == pytest.approx(value)
+            relaxed = act[("idp_schultz_01_relaxed", muscle)]
+            pct = _value(table, sex=sex, task=task, level=muscle,
+                         quantity="activation_pct_of_relaxed")  # fmt: skip
+            assert pct == pytest.approx(100 * value / relaxed)
+        # the 147.2 N flexion force is resisted by the back: ES well above relaxed standing
+        assert (
+            act[("idp_schultz_02_flexion_force", "ES")]
+            > 1.5 * act[("idp_schultz_01_relaxed", "ES")]
+        )
+
+
+@pytest.mark.parametrize("case", [("female", 6), ("male", 14)])
+def test_mtms_steps_and_exact_agree_within_one_step(case):
+    """On two pediatric models: the interval-derived step protocol gives exactly the steps a
+    per-step LP oracle gives; exact - steps in [0, 10) N; exact feasible, exact + 1 N not."""
+    model = load_model(*case)
+    base = StaticOptimization(model)
+    records = []
+    for name in mtms.TASKS:
+        problem = StrengthProblem(model, load_task(name), base=base)
+        exact = problem.exact()
+        assert exact.status == "limited", (case, name, exact.status)
+        by_lp = step_strength(problem, oracle="lp")
+        by_interval = step_strength(problem, oracle="interval", exact=exact)
+        assert by_interval.steps == by_lp.steps
+        assert 0 <= exact.force_N - by_lp.force_N < 10.0
+        assert problem.feasible(exact.force_N * (1 - 1e-9))
+        assert not problem.feasible(exact.force_N + 1.0)
+        records.append(strength(model, load_task(name), oracle="interval", base=base))
+    table = mtms.table(records_frame(records))
+    for rec in records:
+        rows = table[table["task"] == rec.task_name]
+        exact = _value(rows, quantity="strength_exact_N")
+        steps = _value(rows, quantity="strength_steps_N")
+        assert exact == pytest.approx(rec.exact.force_N)
+        assert _value(rows, quantity="bias_N") == pytest.approx(steps - exact)
+        assert set(rows["sex"]) == {case[0]} and set(rows["age_years"]) == {case[1]}
+
+
+def test_mtms_infeasible_at_zero_force_is_reported_as_such():
+    """female_14 prone: the upper thoracic extensors cannot hold the prone pose even without a
+    test force (the feasibility LP says so at 0 N); the protocol's first steps all fail."""
+    model = load_model("female", 14)
+    problem = StrengthProblem(model, load_task("mtms_prone_extension"))
+    assert not problem.feasible(0.0)
+    rec = strength(model, load_task("mtms_prone_extension"), oracle="lp")
+    assert rec.exact.status == "infeasible at 0 N"
+    assert rec.steps.force_N == 0 and [ok for _, ok in rec.steps.steps] == [False] * 3
+    table = mtms.table(records_frame([rec]))
+    assert set(table["status"]) == {"infeasible at 0 N"}

@@ -1,0 +1,126 @@
+"""``pedspine validate``: failures recorded, interrupted runs resumed, the report complete."""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from pedspine.cli import main
+from pedspine.studies.figures import FIGURES
+from pedspine.studies.validate import Job, plan, validate
+from pedspine.tasks.task import tasks_dir
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _broken_task(tmp_path: Path) -> Path:
+    """A schema-valid task whose posture names a coordinate no model has."""
+    text = (tasks_dir() / "standing_relaxed.toml").read_text(encoding="utf-8")
+    text = text.replace("[posture]\n", "[posture]\ndegrees = { no_such_coordinate = 5.0 }\n", 1)
+    path = tmp_path / "broken_posture.toml"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def test_plan_gives_each_study_its_ages():
+    jobs = {j.model_name: set(j.tasks) for j in plan([("male", 10), ("male", 11), ("female", 18)])}
+    assert {t for t in jobs["male_10"] if not t.startswith("mtms_")} == set()
+    assert {"ldc_backpack_4kg", "standing_relaxed"} <= jobs["male_11"]
+    assert {"idp_schultz_01_relaxed", "idp_polga_08_trunk_flexion_10kg"} <= jobs["female_18"]
+    assert all("mtms_prone_extension" in tasks for tasks in jobs.values())
+
+
+def test_a_failed_task_or_model_is_recorded_and_the_others_complete(tmp_path):
+    broken = _broken_task(tmp_path)
+    jobs = [
+        Job("male", 10, ("standing_relaxed", str(broken), "mtms_supine_flexion")),
+        Job("male", 5, ("standing_relaxed",)),  # no 5-year-old model: load_model raises
+    ]
+    run = validate([], tmp_path / "out", jobs=jobs, workers=1, progress=False, report=False)
+    failures = run.tables["failures"]
+    assert set(zip(failures["model"], failures["task"], strict=True)) == {
+        ("male_10", str(broken)),
+        ("male_05", "standing_relaxed"),
+    }
+    assert "no_such_coordinate" in failures[failures["model"] == "male_10"]["message"].iloc[0]
+    assert "age" in failures[failures["model"] == "male_05"]["message"].iloc[0]
+    records = pd.read_csv(tmp_path / "out" / "records" / "male_10.csv")
+    solved = records[(records["task"] == "standing_relaxed") & (records["kind"] == "summary")]
+    assert set(solved["status"]) == {"solved"}
+    strength = run.tables["MTMS"]
+    assert len(strength[strength["quantity"] == "strength_exact_N"]) == 1
+    assert run.failures == 2
+
+
+def _chunks(out: Path) -> dict[str, float]:
+    return {p.stem: p.stat().st_mtime_ns for p in (out / "records").glob("*.csv")}
+
+
+def test_an_interrupted_run_keeps_what_finished_and_a_rerun_does_the_rest(tmp_path):
+    out = tmp_path / "out"
+    models = "male:6,male:7,male:8,male:9,female:6"
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    cmd = [sys.executable, "-m", "pedspine", "validate", "--models", models, "--out", str(out),
+           "--workers", "1", "--no-progress"]  # fmt: skip
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 60
+    while not _chunks(out) and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=30)
+    finished = _chunks(out)
+    assert proc.returncode == 130, err.decode()
+    assert b"interrupted" in err
+    assert 1 <= len(finished) < 5, finished
+    assert not list((out / "records").glob("*.tmp"))
+    cases = [("male", 6), ("male", 7), ("male", 8), ("male", 9), ("female", 6)]
+    run = validate(cases, out, workers=1, progress=False, report=False)
+    assert sorted(run.reused) == sorted(finished)
+    assert sorted(run.computed) == sorted({"male_06", "male_07", "male_08", "male_09",
+                                           "female_06"} - set(finished))  # fmt: skip
+    after = _chunks(out)
+    assert all(after[name] == mtime for name, mtime in finished.items())  # not rewritten
+    exact = run.tables["MTMS"].query("quantity == 'strength_exact_N'")
+    assert len(exact) == 5 * 4
+
+
+def _named(html: str, kind: str) -> list[str]:
+    return re.findall(rf'<a href="#{kind}-([^"]+)">', html)
+
+
+@pytest.mark.parametrize("models", ["male:10,female:10", "male:11,female:18"])
+def test_the_report_is_regenerated_and_holds_every_figure_and_table_it_names(
+    tmp_path, capsys, models
+):
+    out = tmp_path / "out"
+    assert main(["validate", "--models", models, "--out", str(out), "--no-progress"]) == 0
+    printed = capsys.readouterr().out
+    assert re.search(r"total time \d+\.\d s", printed)
+    html = (out / "report.html").read_text(encoding="utf-8")
+    figures, tables = _named(html, "fig"), _named(html, "table")
+    assert figures == list(FIGURES)
+    for stem in figures:
+        assert re.search(rf'<h3 id="fig-{stem}">.*?<img alt="{stem}" src="data:image/png;base64,'
+                         r"[A-Za-z0-9+/=]{1000,}", html, re.S), stem  # fmt: skip
+        assert (out / "figures" / f"{stem}.png").stat().st_size > 1000
+    assert {"mtms", "ldc", "idp", "tma", "failures", "tma_fascicles"} <= set(tables)
+    for name in tables:
+        assert re.search(rf'<h3 id="table-{name}">[^<]*</h3>\s*<table', html), name
+    for name in ("mtms", "ldc", "idp", "tma", "failures"):
+        frame = pd.read_csv(out / "tables" / f"{name}.csv")
+        if name != "failures":
+            assert {"sex", "age_years", "task", "level", "value", "unit", "status"} <= set(frame)
+    assert "not available to us" in html and "Python " in html
+    ldc_rows = pd.read_csv(out / "tables" / "ldc.csv")
+    assert ldc_rows.empty == ("11" not in models)
+    # a second run reuses every finished model
+    assert main(["validate", "--models", models, "--out", str(out), "--no-progress"]) == 0
+    assert "computed 0 models, reused 2" in capsys.readouterr().out
