@@ -111,12 +111,12 @@ def test_the_report_is_regenerated_and_holds_every_figure_and_table_it_names(
         assert re.search(rf'<h3 id="fig-{stem}">.*?<img alt="{stem}" src="data:image/png;base64,'
                          r"[A-Za-z0-9+/=]{1000,}", html, re.S), stem  # fmt: skip
         assert (out / "figures" / f"{stem}.png").stat().st_size > 1000
-    assert {"mtms", "ldc", "idp", "tma", "failures", "tma_fascicles"} <= set(tables)
+    assert {"mtms", "ldc", "idp", "tma", "failures", "warnings", "tma_fascicles"} <= set(tables)
     for name in tables:
         assert re.search(rf'<h3 id="table-{name}">[^<]*</h3>\s*<table', html), name
-    for name in ("mtms", "ldc", "idp", "tma", "failures"):
+    for name in ("mtms", "ldc", "idp", "tma", "failures", "warnings"):
         frame = pd.read_csv(out / "tables" / f"{name}.csv")
-        if name != "failures":
+        if name not in ("failures", "warnings"):
             assert {"sex", "age_years", "task", "level", "value", "unit", "status"} <= set(frame)
     assert "not available to us" in html and "Python " in html
     ldc_rows = pd.read_csv(out / "tables" / "ldc.csv")

@@ -108,6 +108,8 @@ def summaries(tables) -> dict[str, tuple[str, object]]:
         "idp": ("IDP (MPa) by region and Table 2 task", idp),
         "tma": ("TMA: activation, % of relaxed standing", tma),
         "failures": ("Failed tasks (each recorded, the others ran)", tables["failures"]),
+        "warnings": ("Tasks whose result has warnings (a reserve doing muscle work, a clamped "
+                     "angle): read their values with care", tables["warnings"]),
         "tma_fascicles": ("TMA fascicles and why (tables/tma_fascicles.csv)",
                           pd.DataFrame(load_table("tma_fascicles"))),
         "study_sex_weights": ("Male:female weights (tables/study_sex_weights.csv)",
@@ -150,7 +152,8 @@ def _header(run, jobs) -> str:
         f"computed, {len(run.reused)} reused from earlier chunks); {run.failures} failed "
         f"tasks.</p><p>Models: {html.escape(models)}</p><p>Software: {_versions()}</p>"
         "<p>CSV tables beside this file: tables/mtms.csv, ldc.csv, idp.csv, tma.csv, "
-        "failures.csv (tidy: sex, age, task, level, quantity, value, unit, status).</p>"
+        "failures.csv, warnings.csv (tidy: sex, age, task, level, quantity, value, unit, "
+        "status).</p>"
     )
 
 

@@ -194,10 +194,14 @@ def run_jobs(jobs: Sequence[Job], out_dir: Path, *, workers: int, progress: bool
 
 
 def study_tables(frame) -> dict:
-    """Study name -> its tidy table, plus ``failures`` (every error row)."""
+    """Study name -> its tidy table, plus ``failures`` (every error row) and ``warnings``
+    (every task whose record has warnings: reserves doing muscle work, clamped angles)."""
     tables = {study.STUDY: study.table(frame) for study in STUDIES}
     failed = frame[frame["status"] == "error"][["model", "task", "name", "note"]]
     tables["failures"] = failed.rename(columns={"name": "error", "note": "message"})
+    warned = frame[(frame["kind"] == "summary") & (frame["name"] == "warnings")]
+    warned = warned[warned["value"].astype(float) > 0][["model", "task", "value", "note"]]
+    tables["warnings"] = warned.rename(columns={"value": "n_warnings", "note": "warnings"})
     return tables
 
 
