@@ -179,3 +179,14 @@ def test_mtms_infeasible_at_zero_force_is_reported_as_such():
     assert rec.steps.force_N == 0 and [ok for _, ok in rec.steps.steps] == [False] * 3
     table = mtms.table(records_frame([rec]))
     assert set(table["status"]) == {"infeasible at 0 N"}
+
+
+def test_the_studies_tables_cite_a_source_or_say_none_is_available():
+    for name in ("study_sex_weights", "tma_fascicles", "in_vivo_public"):
+        for row in _csv(name):
+            assert row["source"].strip(), (name, row)
+    weights = {r["study"]: r for r in _csv("study_sex_weights")}
+    assert (weights["LDC"]["male"], weights["LDC"]["female"]) == ("3", "5")
+    assert "Neuschwander" in weights["LDC"]["source"]
+    for study in ("IDP_lumbar", "IDP_thoracic", "TMA"):
+        assert "not available to us" in weights[study]["source"], study
