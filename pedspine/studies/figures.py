@@ -41,10 +41,10 @@ def _strength_panel(ax, mtms, task: str, title: str) -> None:
                     marker=marker if style == "none" else None, markersize=4,
                     mfc="none", label=f"{sex}, {label}")  # fmt: skip
     missing = t[(t["quantity"] == "strength_exact_N") & (t["status"] != "limited")]
-    if len(missing):
-        listed = ", ".join(f"{r.sex} {r.age_years:g}: {r.status}" for r in missing.itertuples())
-        ax.text(0.02, 0.98, f"not drawn: {listed}", transform=ax.transAxes, fontsize=6,
-                va="top", wrap=True)  # fmt: skip
+    lines = [f"not drawn, {status}: {sex} " + ", ".join(f"{a:g}" for a in g["age_years"])
+             for (status, sex), g in missing.groupby(["status", "sex"])]  # fmt: skip
+    if lines:
+        ax.text(0.02, 0.98, "\n".join(lines), transform=ax.transAxes, fontsize=6, va="top")
     ax.set_title(title, fontsize=9)
     ax.set_xlabel("age (years)")
     ax.set_ylabel("strength (N)")
