@@ -27,8 +27,11 @@ regression equations), no per-level disc height changes (Neuschwander et al. 201
 or EMG values (Schultz et al. 1982, Polga et al. 2004). So no correlation is computed here; the
 only in vivo number drawn is the range of all subjects of Sinaki et al. 1996 (80-774 N, from its
 abstract, <code>tables/in_vivo_public.csv</code>). The paper's own model results are printed
-only as correlations with those data (3.2) and figures (captions only in the text available to
-us), so no model number of the paper can be compared either. What is compared: exact strength
+only as correlations with those data (3.2: MTMS standing r = 0.82 extensors and 0.98 flexors,
+prone and supine r &ge; 0.98; LDC r = 0.77; IDP r &ge; 0.78; TMA r &ge; 0.90 for ES and obliques,
+RA "almost zero" except when resisting lateral-bending, extension and twisting forces) and
+figures (captions only in the text available to us), so no model number of the paper can be
+compared either, only RA's pattern. What is compared: exact strength
 with the paper's 10 N step protocol (bias), sexes and ages with each other, loaded with unloaded
 conditions.</p>"""
 
