@@ -1,4 +1,4 @@
-"""``pedspine stand``: relaxed standing of a shipped model, the README's main job.
+"""``pedspine stand``: relaxed standing of a shipped model.
 
 The expected figures come from the shipped URDF's masses (read here with the standard XML
 parser, not through pedspine) and from statics: the floor carries the whole weight, and the disc
@@ -152,16 +152,6 @@ def test_stand_refuses_a_model_it_cannot_stand(tmp_path, model, words):
     assert lines[0].startswith("pedspine: error: ") and words in lines[0], lines[0]
     assert model in lines[0]
     assert list(tmp_path.iterdir()) == []
-
-
-def test_readme_main_job_runs_on_the_shipped_files_alone():
-    readme = (REPO / "README.md").read_text()
-    setup = readme.split("## Set up", 1)[1].split("\n## ", 1)[0]
-    first_block = re.findall(r"```bash\n(.*?)```", setup, flags=re.S)[0]
-    main_job = next(ln for ln in first_block.splitlines() if ln and not ln.startswith("#"))
-    assert main_job == "pip install -e . && pedspine stand"
-    assert "scripts/" not in first_block and "../shared" not in first_block
-    assert "## Rebuilding the models" in readme
 
 
 def test_stand_exits_1_and_lists_the_problems_when_the_check_fails(tmp_path):

@@ -124,3 +124,13 @@ def test_the_report_is_regenerated_and_holds_every_figure_and_table_it_names(
     # a second run reuses every finished model
     assert main(["validate", "--models", models, "--out", str(out), "--no-progress"]) == 0
     assert "computed 0 models, reused 2" in capsys.readouterr().out
+
+
+def test_readme_main_job_is_validate_on_the_shipped_files_alone():
+    readme = (ROOT / "README.md").read_text()
+    setup = readme.split("## Set up", 1)[1].split("\n## ", 1)[0]
+    first_block = re.findall(r"```bash\n(.*?)```", setup, flags=re.S)[0]
+    main_job = next(ln for ln in first_block.splitlines() if ln and not ln.startswith("#"))
+    assert main_job == "pip install -e . && pedspine validate", main_job
+    assert "scripts/" not in first_block and "../shared" not in first_block
+    assert "## Rebuilding the models" in readme
