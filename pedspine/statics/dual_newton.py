@@ -28,7 +28,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
+from scipy.linalg import lapack
 
 from .problem import StaticOptimizationProblem
 
@@ -41,6 +41,11 @@ MIN_STEP = 1e-10
 REBUILD_SHARE = 0.5
 
 
+def _g(y0, v, lo, hi, t: float) -> float:
+    """``sum_j 2 v_j clip(y0_j + t v_j, lo_j, hi_j)``."""
+    return 2.0 * float(v @ np.minimum(np.maximum(y0 + t * v, lo), hi))
+
+
 def exact_step(
     y0: np.ndarray, v: np.ndarray, lo: np.ndarray, hi: np.ndarray, target: float
 ) -> float:
@@ -48,57 +53,111 @@ def exact_step(
     ``g(t) = sum_j 2 v_j clip(y0_j + t v_j, lo_j, hi_j) = target``.
 
     ``g`` is continuous, piecewise linear and nondecreasing (slope ``2 sum v_j^2`` over the
-    variables free at t), so the root is found by walking the sorted breakpoints.
+    variables free at t), so the root is found by walking the sorted breakpoints. The root
+    is bracketed first, in (0, 1] (Newton's full step) or in (4^(k-1), 4^k], so that only the
+    few breakpoints inside the bracket are sorted.
     """
-    # the full step first: if no variable changes status on the way, g is linear up to t = 1
-    # and the Newton step is exact
-    free0 = (y0 > lo) & (y0 < hi)
-    y1 = y0 + v
-    free1 = (y1 > lo) & (y1 < hi)
-    if np.array_equal(free0, free1) and np.array_equal(y0 <= lo, y1 <= lo):
-        g0 = 2.0 * v @ np.clip(y0, lo, hi)
-        slope = 2.0 * (v[free0] @ v[free0])
-        t = (target - g0) / slope if slope > 0 else np.inf
-        if t <= 1.0:
-            return float(t)
     moving = v != 0
     y0, v, lo, hi = y0[moving], v[moving], lo[moving], hi[moving]
     t_lo, t_hi = (lo - y0) / v, (hi - y0) / v
     t_in, t_out = np.minimum(t_lo, t_hi), np.maximum(t_lo, t_hi)  # free for t_in < t < t_out
-    w = 2.0 * v * v
-    g = 2.0 * v @ np.clip(y0, lo, hi)
-    slope = w[(t_in <= 0) & (t_out > 0)].sum()
-    times = np.concatenate([t_in[t_in > 0], t_out[t_out > 0]])
-    deltas = np.concatenate([w[t_in > 0], -w[t_out > 0]])
+    last = max(t_out.max(initial=0.0), t_in.max(initial=0.0))
+    left, g_left, right = 0.0, _g(y0, v, lo, hi, 0.0), 1.0
+    while right < last:
+        g_right = _g(y0, v, lo, hi, right)
+        if g_right >= target:
+            break
+        left, g_left, right = right, g_right, 4.0 * right
+    else:
+        right = np.inf  # beyond every breakpoint: g is linear after the last one
+    return _walk(t_in, t_out, 2.0 * v * v, (left, g_left, right), target)
+
+
+def _walk(t_in, t_out, w, bracket: tuple[float, float, float], target: float) -> float:
+    """The root of g in ``(left, right]`` from g at left, walking the breakpoints inside."""
+    left, g, right = bracket
+    slope = w[(t_in <= left) & (t_out > left)].sum()
+    enter, leave = (t_in > left) & (t_in <= right), (t_out > left) & (t_out <= right)
+    times = np.concatenate([t_in[enter], t_out[leave]])
+    deltas = np.concatenate([w[enter], -w[leave]])
     order = np.argsort(times, kind="stable")
     times, deltas = times[order], deltas[order]
     # g and slope just after each breakpoint
     slopes = slope + np.cumsum(deltas)
     seg_slopes = np.concatenate([[slope], slopes[:-1]])
-    g_at = g + np.cumsum(seg_slopes * np.diff(times, prepend=0.0))
+    g_at = g + np.cumsum(seg_slopes * np.diff(times, prepend=left))
     k = int(np.searchsorted(g_at, target))  # first breakpoint where g reaches the target
     if k == len(times):
-        t0, g0, s0 = (times[-1], g_at[-1], slopes[-1]) if len(times) else (0.0, g, slope)
+        t0, g0, s0 = (times[-1], g_at[-1], slopes[-1]) if len(times) else (left, g, slope)
     else:
-        t0 = times[k - 1] if k > 0 else 0.0
+        t0 = times[k - 1] if k > 0 else left
         g0 = g_at[k - 1] if k > 0 else g
         s0 = seg_slopes[k]
     return float(t0 + (target - g0) / s0) if s0 > 0 else float(t0)
 
 
-def _refine(a, at, b, x, r, free, m_free, lo, hi):
+class FreeSetGram:
+    """The dual's Hessian ``A_F A_F' / 2`` over a free set F and its Cholesky factor, kept
+    up to date by rank updates as F changes (rebuilt when much of F changes) and factored
+    only when a solve needs it.
+
+    Args:
+        at: (n, m) C-contiguous ``A'`` (one row per variable: rows of the free set are read
+            as contiguous blocks).
+        free: (n,) initial free set.
+    """
+
+    def __init__(self, at: np.ndarray, free: np.ndarray):
+        self.at = at
+        self._build(free)
+
+    def _build(self, free: np.ndarray) -> None:
+        rows = self.at[free]
+        self.matrix = 0.5 * (rows.T @ rows)
+        self.free = free
+        self.factor: np.ndarray | None = None
+
+    def set_free(self, free: np.ndarray) -> None:
+        """Move to another free set: rank updates for the variables that change."""
+        changed = free != self.free
+        n_changed = int(np.count_nonzero(changed))
+        if n_changed > REBUILD_SHARE * np.count_nonzero(free):
+            self._build(free)
+        elif n_changed:
+            rows = self.at[changed]
+            sign = np.where(free[changed], 0.5, -0.5)
+            self.matrix = self.matrix + rows.T @ (rows * sign[:, None])
+            self.free = free
+            self.factor = None
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        """``(A_F A_F' / 2)^-1 rhs``; LinAlgError when the matrix is not positive definite
+        (after one rebuild from scratch, as rank updates accumulate rounding)."""
+        if self.factor is None:
+            factor, info = lapack.dpotrf(self.matrix, lower=True, clean=False)
+            if info != 0:
+                self._build(self.free)
+                factor, info = lapack.dpotrf(self.matrix, lower=True, clean=False)
+            if info != 0:
+                raise np.linalg.LinAlgError(f"dual Hessian not positive definite ({info})")
+            self.factor = factor
+        out, info = lapack.dpotrs(self.factor, rhs, lower=True)
+        if info != 0:  # pragma: no cover - only for invalid arguments
+            raise np.linalg.LinAlgError(f"dpotrs failed ({info})")
+        return out
+
+
+def _refine(gram: FreeSetGram, b, x, r, lo, hi):
     """Iterative refinement on the free variables with the active set fixed: x_F += A_F' d / 2
     with (A_F A_F' / 2) d = r. Newton's iterates are x(lam) recomputed from multipliers whose
     rounding floors the residual near 1e-9 of |b|; refining x itself removes that floor."""
-    factor = sla.cho_factor(m_free, check_finite=False)
+    free = gram.free
+    rows = gram.at[free]
+    lo_f, hi_f = lo[free], hi[free]
     for _ in range(REFINE_STEPS):
         x_new = x.copy()
-        x_new[free] = np.clip(
-            x[free] + 0.5 * (at[free] @ sla.cho_solve(factor, r, check_finite=False)),
-            lo[free],
-            hi[free],
-        )
-        r_new = b - a @ x_new
+        x_new[free] = np.minimum(np.maximum(x[free] + 0.5 * (rows @ gram.solve(r)), lo_f), hi_f)
+        r_new = b - x_new @ gram.at
         if np.abs(r_new).max() >= np.abs(r).max():
             break
         x, r = x_new, r_new
@@ -115,19 +174,26 @@ class DualNewtonSolution:
     residual_norm: float
 
 
-def _start(a, at, b, lo, hi, warm_start: np.ndarray | None) -> np.ndarray:
-    """Starting multipliers: Newton's step from the active set of ``warm_start`` (a previous
-    frame's solution: its free variables free, the others at their bounds), or, without one,
-    the multipliers of the problem without bounds."""
+def _start(at, b, lo, hi, warm_start: np.ndarray | None) -> tuple[np.ndarray, FreeSetGram]:
+    """Starting multipliers and the Hessian they were solved with: Newton's step from the
+    active set of ``warm_start`` (a previous frame's solution: its free variables free, the
+    others at their bounds), or, without one, the multipliers of the problem without bounds."""
     if warm_start is not None and warm_start.shape == lo.shape:
         free = (warm_start > lo) & (warm_start < hi)
         fixed = np.where(free, 0.0, np.clip(warm_start, lo, hi))
+        gram = FreeSetGram(at, free)
         try:
-            m = sla.cho_factor(0.5 * (a[:, free] @ at[free]), check_finite=False)
-            return sla.cho_solve(m, b - a @ fixed, check_finite=False)
+            return gram.solve(b - fixed @ at), gram
         except np.linalg.LinAlgError:
             pass
-    return sla.cho_solve(sla.cho_factor(0.5 * (a @ at), check_finite=False), b)
+    gram = FreeSetGram(at, np.ones(len(lo), dtype=bool))
+    return gram.solve(b), gram
+
+
+def _box(y: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``clip(y, lo, hi)`` and the free set (strictly inside the bounds)."""
+    x = np.minimum(np.maximum(y, lo), hi)
+    return x, (x > lo) & (x < hi)
 
 
 def solve_dual_newton(
@@ -141,31 +207,23 @@ def solve_dual_newton(
     (along a sequence of frames this takes a few iterations where the previous frame's
     multipliers would take tens)."""
     t0 = time.perf_counter()
-    a = problem.A.toarray()
-    at = a.T
+    at = problem.dense_transpose()
     b, lo, hi = problem.b, problem.lower, problem.upper
     tol = eps_rel * (1.0 + np.abs(b).max(initial=0.0))
-
-    lam = _start(a, at, b, lo, hi, warm_start)
+    lam, gram = _start(at, b, lo, hi, warm_start)
     y = 0.5 * (at @ lam)  # the unclipped minimiser of the Lagrangian
-    x = np.clip(y, lo, hi)
-    r = b - a @ x
-    free = (x > lo) & (x < hi)
-    m_free = 0.5 * (a[:, free] @ at[free])
+    x, free = _box(y, lo, hi)
+    r = b - x @ at
     status, it = "max_iterations", 0
     for it in range(max_iter + 1):
+        gram.set_free(free)
         if np.abs(r).max() <= tol:
             status = "solved"
-            x, r = _refine(a, at, b, x, r, free, m_free, lo, hi)
+            x, r = _refine(gram, b, x, r, lo, hi)
             break
         if it == max_iter:
             break
-        try:
-            factor = sla.cho_factor(m_free, check_finite=False)
-        except np.linalg.LinAlgError:  # rounding of the rank updates: rebuild, then give up
-            m_free = 0.5 * (a[:, free] @ at[free])
-            factor = sla.cho_factor(m_free, check_finite=False)
-        step = sla.cho_solve(factor, r, check_finite=False)
+        step = gram.solve(r)
         v = 0.5 * (at @ step)
         t = exact_step(y, v, lo, hi, step @ b)
         if not t > MIN_STEP:
@@ -173,23 +231,8 @@ def solve_dual_newton(
             break
         lam = lam + t * step
         y = y + t * v
-        x = np.clip(y, lo, hi)
-        r = b - a @ x
-        free_new = (x > lo) & (x < hi)
-        changed = free_new != free
-        n_changed = int(changed.sum())
-        if n_changed > REBUILD_SHARE * free_new.sum():
-            m_free = 0.5 * (a[:, free_new] @ at[free_new])
-        elif n_changed:
-            sign = np.where(free_new[changed], 0.5, -0.5)
-            cols = a[:, changed]
-            m_free = m_free + (cols * sign) @ cols.T
-        free = free_new
+        x, free = _box(y, lo, hi)
+        r = b - x @ at
     return DualNewtonSolution(
-        x,
-        lam,
-        status,
-        it,
-        time.perf_counter() - t0,
-        float(np.linalg.norm(r)),
+        x, lam, status, it, time.perf_counter() - t0, float(np.linalg.norm(r))
     )

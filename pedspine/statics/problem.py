@@ -39,6 +39,12 @@ class StaticOptimizationProblem:
     def n_variables(self) -> int:
         return self.A.shape[1]
 
+    def dense_transpose(self) -> np.ndarray:
+        """(n_variables, n_coordinates) C-contiguous dense ``A'`` (one row per variable), read
+        straight from A's CSC arrays (the CSR arrays of ``A'``)."""
+        a = self.A
+        return sp.csr_matrix((a.data, a.indices, a.indptr), shape=a.shape[::-1]).toarray()
+
     def residual(self, x: np.ndarray) -> np.ndarray:
         return self.A @ x - self.b
 
