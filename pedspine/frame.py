@@ -125,12 +125,13 @@ class Frame:
         self.acceleration = model.coordinate_array("acceleration", acceleration)
         self.data = data if data is not None else pm.createData()
         pin.computeJointJacobians(pm, self.data, self.q)
-        pin.updateFramePlacements(pm, self.data)
-        self.joint_placements = np.array([m.homogeneous for m in self.data.oMi])
-        frames = self.data.oMf
-        bodies = np.array([frames[f].homogeneous for f in self.layout.body_frame_ids.tolist()])
-        self.body_rotations = bodies[:, :3, :3]
-        self.body_origins = bodies[:, :3, 3]
+        # one list of the joints' placements (tolist() is one call; indexing a StdVec per
+        # element costs more); bodies as their joint's placement times the body's offset, as
+        # Pinocchio's updateFramePlacements computes oMf
+        self.joint_placements = np.array([m.homogeneous for m in self.data.oMi.tolist()])
+        bodies = self.joint_placements[self.layout.body_joint] @ self.layout.transform_body_to_joint
+        self.body_rotations = np.ascontiguousarray(bodies[:, :3, :3])  # contiguous: np.take
+        self.body_origins = np.ascontiguousarray(bodies[:, :3, 3])
         self.jacobian_extended = np.array(self.data.J).reshape(6, -1)  # (6, 1) comes as (6,)
         self.coordinate_values_si = model.coordinate_vector(self.q)
 
@@ -149,8 +150,9 @@ class Frame:
 
     def points_in_ground(self, body_indices: np.ndarray, points_in_body_m: np.ndarray):
         """(k, 3) ground positions (m) of points given in their bodies' frames."""
-        rot = self.body_rotations[body_indices]
-        return np.einsum("kij,kj->ki", rot, points_in_body_m) + self.body_origins[body_indices]
+        rot = np.take(self.body_rotations, body_indices, axis=0)
+        origin = np.take(self.body_origins, body_indices, axis=0)
+        return np.einsum("kij,kj->ki", rot, points_in_body_m) + origin
 
     def point_jacobians(self, body_indices: np.ndarray, points_in_ground_m: np.ndarray):
         """(k, 3, n_coordinates) Jacobians of points fixed to bodies (ground axes, m per rad

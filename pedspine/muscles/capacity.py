@@ -97,14 +97,6 @@ _BERNSTEIN_TO_POWER = np.array(
 )
 
 
-def _horner(coefficients: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """Polynomial with per-row coefficients (n, d+1), lowest degree first, at u (n,)."""
-    out = coefficients[:, -1].copy()
-    for k in range(coefficients.shape[1] - 2, -1, -1):
-        out = out * u + coefficients[:, k]
-    return out
-
-
 class MillardActiveForceLength:
     """Millard et al. (2013) active force-length curve (OpenSim's ActiveForceLengthCurve).
 
@@ -113,8 +105,8 @@ class MillardActiveForceLength:
     the power-basis polynomials.
     """
 
-    TABLE_SIZE = 257
-    NEWTON_STEPS = 4  # from a table error below 1e-5 in u: quadratic convergence to 1e-16
+    TABLE_SIZE = 1025  # per section; linear interpolation leaves an error near 1e-7 in u
+    NEWTON_STEPS = 2  # quadratic convergence: 1e-7 -> 1e-14 -> rounding (1e-15 in y measured)
 
     def __init__(
         self,
@@ -154,9 +146,12 @@ class MillardActiveForceLength:
         self._y_poly = self.y_points @ _BERNSTEIN_TO_POWER.T
         self._dx_poly = self._x_poly[:, 1:] * np.arange(1, 6)
         self._u_table = np.linspace(0.0, 1.0, self.TABLE_SIZE)
-        self._x_table = np.array(
-            [_horner(np.tile(p, (self.TABLE_SIZE, 1)), self._u_table) for p in self._x_poly]
-        )
+        self._x_table = np.array([_horner_t(p[:, None], self._u_table) for p in self._x_poly])
+        self._x_table_all = self._x_table.ravel()
+        self._su_table = (np.arange(5)[:, None] + self._u_table[None, :]).ravel()
+        self._x_poly_t = np.ascontiguousarray(self._x_poly.T)  # (6, 5): column per section
+        self._dx_poly_t = np.ascontiguousarray(self._dx_poly.T)
+        self._y_poly_t = np.ascontiguousarray(self._y_poly.T)
         self.x_range = (x0, x3)
         self.minimum_value = ylow
 
@@ -167,20 +162,28 @@ class MillardActiveForceLength:
         if not np.any(inside):
             return out
         xi = x[inside]
-        section = np.clip(np.searchsorted(self.x_points[:, 5], xi), 0, 4)
-        u = np.empty_like(xi)
-        for k in range(5):
-            at = section == k
-            if np.any(at):
-                u[at] = np.interp(xi[at], self._x_table[k], self._u_table)
-        xp, dxp = self._x_poly[section], self._dx_poly[section]
+        # one table over the five sections: x increases through them, and section + u is
+        # continuous at their joints (u = 1 of one section is u = 0 of the next)
+        su = np.interp(xi, self._x_table_all, self._su_table)
+        section = np.minimum(su.astype(int), 4)
+        u = su - section
+        xp, dxp = self._x_poly_t[:, section], self._dx_poly_t[:, section]
         for _ in range(self.NEWTON_STEPS):
-            slope = _horner(dxp, u)
+            slope = _horner_t(dxp, u)
             with np.errstate(divide="ignore", invalid="ignore"):
-                step = np.where(slope > 0, (_horner(xp, u) - xi) / slope, 0.0)
-            u = np.clip(u - step, 0.0, 1.0)
-        out[inside] = _horner(self._y_poly[section], u)
+                step = np.where(slope > 0, (_horner_t(xp, u) - xi) / slope, 0.0)
+            u = np.minimum(np.maximum(u - step, 0.0), 1.0)
+        out[inside] = _horner_t(self._y_poly_t[:, section], u)
         return out
+
+
+def _horner_t(coefficients: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Polynomial with per-column coefficients (d+1, n), lowest degree first, at u (n,)."""
+    out = coefficients[-1] * u
+    for k in range(coefficients.shape[0] - 2, 0, -1):
+        out += coefficients[k]
+        out *= u
+    return out + coefficients[0]
 
 
 def de_groote_active_force_length(norm_length: np.ndarray, width_scale: np.ndarray) -> np.ndarray:

@@ -151,8 +151,12 @@ class MuscleGeometry:
         )
         self._csr_indptr = pattern.indptr
         self._csr_indices = pattern.indices
-        self._csr_order = pattern.data.astype(int)  # position in (rows, cols) of each entry
-        self._pattern_entry = {(r, c): e for e, (r, c) in enumerate(zip(rows, cols, strict=True))}
+        # (muscle, coordinate) -> position of the entry in the CSR arrays
+        position = np.empty(len(rows), dtype=int)
+        position[pattern.data.astype(int)] = np.arange(len(rows))
+        self._pattern_entry = {
+            (r, c): int(position[e]) for e, (r, c) in enumerate(zip(rows, cols, strict=True))
+        }
 
     def _set_sums(self) -> None:
         """Each pattern entry (muscle, coordinate) sums ``w_pair . J[:, e]`` over the muscle's
@@ -166,9 +170,11 @@ class MuscleGeometry:
                     pair_ix.append(pi)
                     ext_ix.append(e)
         self._sum_entry = np.array(entry, dtype=int)
-        self._sum_pair = np.array(pair_ix, dtype=int)
-        self._sum_ext = np.array(ext_ix, dtype=int)
-        self._sum_scale = self._ext_scale[self._sum_ext]
+        ext = np.array(ext_ix, dtype=int)
+        n_ext = len(self._ext_col)
+        # position of (pair, extended column) in the flat (n_pairs, n_ext) product W J
+        self._sum_flat = np.array(pair_ix, dtype=int) * n_ext + ext
+        self._sum_scale = self._ext_scale[ext]
 
     def _independent_of(self, coordinate: str) -> str | None:
         c = self.model.coordinates[coordinate]
@@ -219,14 +225,13 @@ class MuscleGeometry:
         same = paths.muscle_of[idx[1:]] == paths.muscle_of[idx[:-1]]
         start, end = idx[:-1][same], idx[1:][same]
         d = points[end] - points[start]
-        seg_len = np.linalg.norm(d, axis=1)
+        seg_len = np.sqrt(np.einsum("ij,ij->i", d, d))
         lengths = np.bincount(paths.muscle_of[start], weights=seg_len, minlength=self.n_muscles)
         u = d / seg_len[:, None]
-        n = len(points)
-        c = np.stack(
-            [np.bincount(end, u[:, j], n) - np.bincount(start, u[:, j], n) for j in range(3)],
-            axis=1,
-        )
+        # c = u_in - u_out: a point ends at most one segment and starts at most one
+        c = np.zeros_like(points)
+        c[end] = u
+        c[start] -= u
         if with_moment_arms:
             arms = self._moment_arms(frame, points, c, active, dloc)
         else:
@@ -255,11 +260,8 @@ class MuscleGeometry:
     def _moment_arms(self, frame: Frame, points, c, active, dloc) -> sp.csr_matrix:
         # spatial force of each (muscle, body) pair about the ground origin
         w = self._point_to_pair @ np.hstack([c, cross(points, c)])
-        terms = np.einsum(
-            "ij,ji->i",
-            np.take(w, self._sum_pair, axis=0),
-            np.take(frame.jacobian_extended, self._sum_ext, axis=1),
-        )
+        # every pair's w . J[:, e] at once (a small dense product), then the pattern's terms
+        terms = np.take((w @ frame.jacobian_extended).ravel(), self._sum_flat)
         terms *= self._sum_scale
         dl = np.bincount(self._sum_entry, weights=terms, minlength=len(self._pattern_rows))
         rot = frame.body_rotations
@@ -273,7 +275,7 @@ class MuscleGeometry:
                     e = self._pattern_entry[(m, self._col[ind])]
                     dl[e] += scale * float(c[k] @ (rot[self._paths.body_of[k]] @ dloc_dc))
         return sp.csr_matrix(
-            (-dl[self._csr_order], self._csr_indices, self._csr_indptr),
+            (-dl, self._csr_indices, self._csr_indptr),
             shape=(self.n_muscles, self.n_coordinates),
         )
 
