@@ -41,9 +41,11 @@ MIN_STEP = 1e-10
 REBUILD_SHARE = 0.5
 
 
-def _g(y0, v, lo, hi, t: float) -> float:
-    """``sum_j 2 v_j clip(y0_j + t v_j, lo_j, hi_j)``."""
-    return 2.0 * float(v @ np.minimum(np.maximum(y0 + t * v, lo), hi))
+def _state(y0, v, lo, hi, t: float):
+    """At ``y0 + t v``: g(t), the free set and the set at the lower bound."""
+    y = y0 + t * v
+    x = np.minimum(np.maximum(y, lo), hi)
+    return 2.0 * float(v @ x), (y > lo) & (y < hi), y <= lo
 
 
 def exact_step(
@@ -54,29 +56,41 @@ def exact_step(
 
     ``g`` is continuous, piecewise linear and nondecreasing (slope ``2 sum v_j^2`` over the
     variables free at t), so the root is found by walking the sorted breakpoints. The root
-    is bracketed first, in (0, 1] (Newton's full step) or in (4^(k-1), 4^k], so that only the
-    few breakpoints inside the bracket are sorted.
+    is bracketed first, in (0, 1] (Newton's full step) or in (4^(k-1), 4^k], and only the
+    variables whose status differs at the bracket's ends (the few with a breakpoint inside)
+    are walked; the others add a constant slope.
     """
-    moving = v != 0
-    y0, v, lo, hi = y0[moving], v[moving], lo[moving], hi[moving]
+    left, right = 0.0, 1.0
+    g_left, free_left, low_left = _state(y0, v, lo, hi, left)
+    g_right, free_right, low_right = _state(y0, v, lo, hi, right)
+    if g_right < target:
+        last = _last_breakpoint(y0, v, lo, hi)
+        while g_right < target and right <= last:
+            left, g_left, free_left, low_left = right, g_right, free_right, low_right
+            right *= 4.0
+            g_right, free_right, low_right = _state(y0, v, lo, hi, right)
+    inside = (free_left != free_right) | (low_left != low_right)
+    steady = free_left & free_right
+    vs = v[steady]
+    slope = 2.0 * float(vs @ vs)
+    y0, v, lo, hi = y0[inside], v[inside], lo[inside], hi[inside]
     t_lo, t_hi = (lo - y0) / v, (hi - y0) / v
     t_in, t_out = np.minimum(t_lo, t_hi), np.maximum(t_lo, t_hi)  # free for t_in < t < t_out
-    last = max(t_out.max(initial=0.0), t_in.max(initial=0.0))
-    left, g_left, right = 0.0, _g(y0, v, lo, hi, 0.0), 1.0
-    while right < last:
-        g_right = _g(y0, v, lo, hi, right)
-        if g_right >= target:
-            break
-        left, g_left, right = right, g_right, 4.0 * right
-    else:
-        right = np.inf  # beyond every breakpoint: g is linear after the last one
-    return _walk(t_in, t_out, 2.0 * v * v, (left, g_left, right), target)
+    return _walk(t_in, t_out, 2.0 * v * v, (left, g_left, right, slope), target)
 
 
-def _walk(t_in, t_out, w, bracket: tuple[float, float, float], target: float) -> float:
-    """The root of g in ``(left, right]`` from g at left, walking the breakpoints inside."""
-    left, g, right = bracket
-    slope = w[(t_in <= left) & (t_out > left)].sum()
+def _last_breakpoint(y0, v, lo, hi) -> float:
+    """The largest time at which a variable reaches one of its bounds (0 when none does)."""
+    moving = v != 0
+    y0, v, lo, hi = y0[moving], v[moving], lo[moving], hi[moving]
+    return float(max(((lo - y0) / v).max(initial=0.0), ((hi - y0) / v).max(initial=0.0)))
+
+
+def _walk(t_in, t_out, w, bracket: tuple[float, float, float, float], target: float) -> float:
+    """The root of g in ``(left, right]`` from g at left, walking the breakpoints inside
+    (``slope``: that of the variables free all through the bracket)."""
+    left, g, right, slope = bracket
+    slope += w[(t_in <= left) & (t_out > left)].sum()
     enter, leave = (t_in > left) & (t_in <= right), (t_out > left) & (t_out <= right)
     times = np.concatenate([t_in[enter], t_out[leave]])
     deltas = np.concatenate([w[enter], -w[leave]])
@@ -85,7 +99,7 @@ def _walk(t_in, t_out, w, bracket: tuple[float, float, float], target: float) ->
     # g and slope just after each breakpoint
     slopes = slope + np.cumsum(deltas)
     seg_slopes = np.concatenate([[slope], slopes[:-1]])
-    g_at = g + np.cumsum(seg_slopes * np.diff(times, prepend=left))
+    g_at = g + np.cumsum(seg_slopes * (times - np.concatenate([[left], times[:-1]])))
     k = int(np.searchsorted(g_at, target))  # first breakpoint where g reaches the target
     if k == len(times):
         t0, g0, s0 = (times[-1], g_at[-1], slopes[-1]) if len(times) else (left, g, slope)
