@@ -113,21 +113,45 @@ def _walk(t_in, t_out, w, bracket: tuple[float, float, float, float], target: fl
 class FreeSetGram:
     """The dual's Hessian ``A_F A_F' / 2`` over a free set F and its Cholesky factor, kept
     up to date by rank updates as F changes (rebuilt when much of F changes) and factored
-    only when a solve needs it.
+    only when a solve needs it. Variables with one nonzero in A (the reserves) add to the
+    diagonal only and are kept out of the dense products.
 
     Args:
         at: (n, m) C-contiguous ``A'`` (one row per variable: rows of the free set are read
             as contiguous blocks).
         free: (n,) initial free set.
+        single: (n,) variables with one nonzero in A, with its row ``single_row`` and half its
+            square ``single_half_square`` (both (n,), read where ``single``).
     """
 
-    def __init__(self, at: np.ndarray, free: np.ndarray):
+    def __init__(self, at: np.ndarray, free: np.ndarray, single: tuple[np.ndarray, ...]):
         self.at = at
+        self.single, self.single_row, self.single_half_square = single
         self._build(free)
 
+    def _add(self, matrix: np.ndarray, which: np.ndarray, sign) -> np.ndarray:
+        """``matrix + A_W diag(sign) A_W' / 2`` for the variables W = which; ``sign`` is 1 or
+        an (n,) array of +-1 (a scalar keeps the product symmetric: BLAS syrk)."""
+        dense = which & ~self.single
+        if dense.any():
+            rows = self.at[dense]
+            if np.isscalar(sign):
+                matrix = matrix + (0.5 * sign) * (rows.T @ rows)
+            else:
+                matrix = matrix + rows.T @ (rows * (0.5 * sign[dense])[:, None])
+        diagonal = which & self.single
+        if diagonal.any():
+            m = matrix.shape[0]
+            half = self.single_half_square[diagonal]
+            add = np.bincount(
+                self.single_row[diagonal], half if np.isscalar(sign) else half * sign[diagonal], m
+            )
+            matrix.flat[:: m + 1] += add
+        return matrix
+
     def _build(self, free: np.ndarray) -> None:
-        rows = self.at[free]
-        self.matrix = 0.5 * (rows.T @ rows)
+        m = self.at.shape[1]
+        self.matrix = self._add(np.zeros((m, m)), free, 1.0)
         self.free = free
         self.factor: np.ndarray | None = None
 
@@ -138,9 +162,7 @@ class FreeSetGram:
         if n_changed > REBUILD_SHARE * np.count_nonzero(free):
             self._build(free)
         elif n_changed:
-            rows = self.at[changed]
-            sign = np.where(free[changed], 0.5, -0.5)
-            self.matrix = self.matrix + rows.T @ (rows * sign[:, None])
+            self.matrix = self._add(self.matrix, changed, np.where(free, 1.0, -1.0))
             self.free = free
             self.factor = None
 
@@ -188,20 +210,30 @@ class DualNewtonSolution:
     residual_norm: float
 
 
-def _start(at, b, lo, hi, warm_start: np.ndarray | None) -> tuple[np.ndarray, FreeSetGram]:
+def _start(
+    at, b, lo, hi, warm_start: np.ndarray | None, single: tuple[np.ndarray, ...]
+) -> tuple[np.ndarray, FreeSetGram]:
     """Starting multipliers and the Hessian they were solved with: Newton's step from the
     active set of ``warm_start`` (a previous frame's solution: its free variables free, the
     others at their bounds), or, without one, the multipliers of the problem without bounds."""
     if warm_start is not None and warm_start.shape == lo.shape:
         free = (warm_start > lo) & (warm_start < hi)
         fixed = np.where(free, 0.0, np.clip(warm_start, lo, hi))
-        gram = FreeSetGram(at, free)
+        gram = FreeSetGram(at, free, single)
         try:
             return gram.solve(b - fixed @ at), gram
         except np.linalg.LinAlgError:
             pass
-    gram = FreeSetGram(at, np.ones(len(lo), dtype=bool))
+    gram = FreeSetGram(at, np.ones(len(lo), dtype=bool), single)
     return gram.solve(b), gram
+
+
+def single_entries(problem: StaticOptimizationProblem) -> tuple[np.ndarray, ...]:
+    """Variables with one nonzero in A: (mask, its row, half its square), each (n,)."""
+    a = problem.A
+    single = np.diff(a.indptr) == 1
+    first = np.minimum(a.indptr[:-1], max(len(a.data) - 1, 0))
+    return single, a.indices[first], 0.5 * a.data[first] ** 2
 
 
 def _box(y: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -224,7 +256,7 @@ def solve_dual_newton(
     at = problem.dense_transpose()
     b, lo, hi = problem.b, problem.lower, problem.upper
     tol = eps_rel * (1.0 + np.abs(b).max(initial=0.0))
-    lam, gram = _start(at, b, lo, hi, warm_start)
+    lam, gram = _start(at, b, lo, hi, warm_start, single_entries(problem))
     y = 0.5 * (at @ lam)  # the unclipped minimiser of the Lagrangian
     x, free = _box(y, lo, hi)
     r = b - x @ at
