@@ -105,8 +105,8 @@ class MillardActiveForceLength:
     the power-basis polynomials.
     """
 
-    TABLE_SIZE = 1025  # per section; linear interpolation leaves an error near 1e-7 in u
-    NEWTON_STEPS = 2  # quadratic convergence: 1e-7 -> 1e-14 -> rounding (1e-15 in y measured)
+    TABLE_SIZE = 257  # per section (small: it stays in cache); error near 1e-6 in u
+    NEWTON_STEPS = 2  # quadratic convergence: 1e-6 -> 1e-12 -> rounding (1e-15 in y measured)
 
     def __init__(
         self,

@@ -109,6 +109,7 @@ class MuscleGeometry:
         self._set_pairs()
         self._set_pattern()
         self._set_sums()
+        self._set_moving()
 
     # -- layout (once per model) ------------------------------------------------------------
     def _set_pairs(self) -> None:
@@ -176,6 +177,23 @@ class MuscleGeometry:
         self._sum_flat = np.array(pair_ix, dtype=int) * n_ext + ext
         self._sum_scale = self._ext_scale[ext]
 
+    def _set_moving(self) -> None:
+        """Per moving point: (point, spec, value index of its x, y, z coordinates, groups);
+        a group is the axes one coordinate drives, with the pattern entry of its independent
+        coordinate and the chain factor (entry -1: a locked coordinate, no moment arm)."""
+        index = {c: i for i, c in enumerate(self.model.coordinates)}
+        moving = []
+        for k, p in self._paths.moving:
+            m = int(self._paths.muscle_of[k])
+            groups = []
+            for cn in dict.fromkeys(p.coordinates):
+                axes = tuple(a for a, c in enumerate(p.coordinates) if c == cn)
+                ind, scale = self._moving_derivative(cn)
+                entry = self._pattern_entry[(m, self._col[ind])] if ind in self._col else -1
+                groups.append((axes, entry, scale))
+            moving.append((k, p, tuple(index[c] for c in p.coordinates), tuple(groups)))
+        self._moving = tuple(moving)
+
     def _independent_of(self, coordinate: str) -> str | None:
         c = self.model.coordinates[coordinate]
         if c.coupling is not None:
@@ -242,12 +260,19 @@ class MuscleGeometry:
         """Point locations in their body frames (moving points evaluated) and the moving
         points' derivatives."""
         loc = self._paths.location_m
-        dloc: dict[int, list[tuple[str, np.ndarray]]] = {}
-        if self._paths.moving:
+        dloc: list[tuple[int, int, float, np.ndarray]] = []  # point, entry, factor, dloc/dq
+        if self._moving:
             loc = loc.copy()
-            by_name = dict(zip(self.model.coordinates, values.tolist(), strict=True))
-            for k, p in self._paths.moving:
-                loc[k], dloc[k] = _moving_location(p, by_name)
+            vals = values.tolist()
+            for k, p, index, groups in self._moving:
+                loc[k], slopes = _moving_location(p, [vals[i] for i in index])
+                for axes, entry, scale in groups:
+                    if entry >= 0:
+                        e = np.zeros(3)
+                        e[list(axes)] = slopes[list(axes)]
+                        if p.frame_rotation is not None:
+                            e = p.frame_rotation @ e
+                        dloc.append((k, entry, scale, e))
         return loc, dloc
 
     def _active(self, values: np.ndarray, n_points: int) -> np.ndarray:
@@ -265,32 +290,20 @@ class MuscleGeometry:
         terms *= self._sum_scale
         dl = np.bincount(self._sum_entry, weights=terms, minlength=len(self._pattern_rows))
         rot = frame.body_rotations
-        for k, derivs in dloc.items():
-            if not active[k]:
-                continue
-            m = int(self._paths.muscle_of[k])
-            for coordinate, dloc_dc in derivs:
-                ind, scale = self._moving_derivative(coordinate)
-                if ind in self._col:
-                    e = self._pattern_entry[(m, self._col[ind])]
-                    dl[e] += scale * float(c[k] @ (rot[self._paths.body_of[k]] @ dloc_dc))
+        for k, entry, scale, dloc_dq in dloc:
+            if active[k]:
+                dl[entry] += scale * float(c[k] @ (rot[self._paths.body_of[k]] @ dloc_dq))
         return sp.csr_matrix(
             (-dl, self._csr_indices, self._csr_indptr),
             shape=(self.n_muscles, self.n_coordinates),
         )
 
 
-def _moving_location(p, values: dict[str, float]):
-    """Location in the link frame of a moving point and its partial derivatives."""
-    xyz = np.array(
-        [float(f.value(values[cn])) for f, cn in zip(p.functions, p.coordinates, strict=True)]
-    )
-    derivs: dict[str, np.ndarray] = {}
-    for axis, (f, cn) in enumerate(zip(p.functions, p.coordinates, strict=True)):
-        e = np.zeros(3)
-        e[axis] = float(f.derivative(values[cn]))
-        derivs[cn] = derivs.get(cn, np.zeros(3)) + e
+def _moving_location(p, values: list[float]) -> tuple[np.ndarray, np.ndarray]:
+    """Location in the link frame of a moving point, and the slope of each axis' function
+    (in the point's own frame), at the values of its x, y, z coordinates."""
+    xyz = np.array([float(f.value(x)) for f, x in zip(p.functions, values, strict=True)])
+    slopes = np.array([float(f.derivative(x)) for f, x in zip(p.functions, values, strict=True)])
     if p.frame_rotation is not None:
         xyz = p.frame_rotation @ xyz + p.frame_translation_m
-        derivs = {k: p.frame_rotation @ v for k, v in derivs.items()}
-    return xyz, list(derivs.items())
+    return xyz, slopes
