@@ -38,12 +38,14 @@ class InverseDynamics:
     joint_wrenches: np.ndarray
 
 
-def joint_forces_of_loads(frame: Frame, loads: Iterable[Load]) -> list:
-    """External loads as Pinocchio ``fext``: one spatial force per joint, in its local frame."""
+def joint_forces_of_loads(frame: Frame, loads: Iterable[Load]):
+    """External loads as Pinocchio ``fext`` (a ``StdVec_Force``, which ``pin.rnea`` takes
+    without converting a list): one spatial force per joint, in its local frame."""
     model = frame.model
     pm = model.pin_model
     layout = frame.layout
-    fext = [pin.Force.Zero() for _ in range(pm.njoints)]
+    fext = pin.StdVec_Force()
+    fext.extend([pin.Force.Zero()] * pm.njoints)  # copied into the vector: n separate forces
     for body, point, force, moment, in_body in as_wrenches(loads, pm.gravity.linear):
         b = layout.index(body, model)
         joint = int(layout.body_joint[b])
@@ -76,10 +78,14 @@ def generalized_forces(
 ) -> InverseDynamics:
     """RNEA at a frame with external loads (gravity is the model's own)."""
     model = frame.model
-    fext = joint_forces_of_loads(frame, loads)
+    loads = tuple(loads)
     v = model.rates_to_pin(frame.velocity)
     a = model.rates_to_pin(frame.acceleration)
-    tau_pin = pin.rnea(model.pin_model, frame.data, frame.q, v, a, fext)
+    if loads:
+        fext = joint_forces_of_loads(frame, loads)
+        tau_pin = pin.rnea(model.pin_model, frame.data, frame.q, v, a, fext)
+    else:
+        tau_pin = pin.rnea(model.pin_model, frame.data, frame.q, v, a)
     return InverseDynamics(
         model.forces_from_pin(tau_pin), joint_wrenches_in_ground(frame, wrench_joints)
     )

@@ -151,8 +151,21 @@ class SpinalColumn:
             for b, joint in enumerate(layout.body_joint):
                 above[i, b] = last in pm.supports[int(joint)]
         self._above_body = above
-        self._above_point = above[:, geometry.point_body_index]
-        self._point_muscle = geometry.point_muscle_index
+        self._set_crossing_points(above[:, geometry.point_body_index], geometry)
+
+    def _set_crossing_points(self, above_point: np.ndarray, geometry: MuscleGeometry) -> None:
+        """The path points of muscles that cross some level (points on both sides of it):
+        a muscle wholly above or below a level applies a zero net wrench to the part above,
+        so only these points enter :meth:`loads`."""
+        muscle = geometry.point_muscle_index
+        n = geometry.n_muscles
+        count = np.ones(len(muscle))
+        on_muscle = np.bincount(muscle, count, minlength=n)
+        above_count = np.stack([np.bincount(muscle, row, minlength=n) for row in above_point])
+        crossing = ((above_count > 0) & (above_count < on_muscle)).any(axis=0)
+        self._points = np.flatnonzero(crossing[muscle])
+        self._above_point = above_point[:, self._points]
+        self._point_muscle = muscle[self._points]
 
     def loads(
         self,
@@ -173,8 +186,9 @@ class SpinalColumn:
                 forces on the model, or None.
         """
         tension = np.asarray(muscle_forces_N, dtype=float)[self._point_muscle]
-        force = state.point_force_per_tension * tension[:, None]
-        applied = self._above_point @ np.hstack([force, cross(state.points_in_ground_m, force)])
+        force = state.point_force_per_tension[self._points] * tension[:, None]
+        points = state.points_in_ground_m[self._points]
+        applied = self._above_point @ np.hstack([force, cross(points, force)])
         if supports is not None and len(supports[0]):
             bodies, points, f = supports
             applied += self._above_body[:, bodies] @ np.hstack([f, cross(points, f)])
