@@ -69,14 +69,11 @@ def exact_step(
             left, g_left, free_left, low_left = right, g_right, free_right, low_right
             right *= 4.0
             g_right, free_right, low_right = _state(y0, v, lo, hi, right)
-    inside = (free_left != free_right) | (low_left != low_right)
+    inside = np.flatnonzero((free_left != free_right) | (low_left != low_right))
     steady = free_left & free_right
     vs = v[steady]
-    slope = 2.0 * float(vs @ vs)
-    y0, v, lo, hi = y0[inside], v[inside], lo[inside], hi[inside]
-    t_lo, t_hi = (lo - y0) / v, (hi - y0) / v
-    t_in, t_out = np.minimum(t_lo, t_hi), np.maximum(t_lo, t_hi)  # free for t_in < t < t_out
-    return _walk(t_in, t_out, 2.0 * v * v, (left, g_left, right, slope), target)
+    bracket = (left, g_left, right, 2.0 * float(vs @ vs))
+    return _walk(y0[inside], v[inside], lo[inside], hi[inside], bracket, target)
 
 
 def _last_breakpoint(y0, v, lo, hi) -> float:
@@ -86,28 +83,31 @@ def _last_breakpoint(y0, v, lo, hi) -> float:
     return float(max(((lo - y0) / v).max(initial=0.0), ((hi - y0) / v).max(initial=0.0)))
 
 
-def _walk(t_in, t_out, w, bracket: tuple[float, float, float, float], target: float) -> float:
-    """The root of g in ``(left, right]`` from g at left, walking the breakpoints inside
-    (``slope``: that of the variables free all through the bracket)."""
+def _walk(y0, v, lo, hi, bracket: tuple[float, float, float, float], target: float) -> float:
+    """The root of g in ``(left, right]`` from g at left, walking the breakpoints of the
+    variables given (the few whose status changes inside; ``slope``: that of the variables
+    free all through the bracket). Plain Python: these are a handful of numbers."""
     left, g, right, slope = bracket
-    slope += w[(t_in <= left) & (t_out > left)].sum()
-    enter, leave = (t_in > left) & (t_in <= right), (t_out > left) & (t_out <= right)
-    times = np.concatenate([t_in[enter], t_out[leave]])
-    deltas = np.concatenate([w[enter], -w[leave]])
-    order = np.argsort(times, kind="stable")
-    times, deltas = times[order], deltas[order]
-    # g and slope just after each breakpoint
-    slopes = slope + np.cumsum(deltas)
-    seg_slopes = np.concatenate([[slope], slopes[:-1]])
-    g_at = g + np.cumsum(seg_slopes * (times - np.concatenate([[left], times[:-1]])))
-    k = int(np.searchsorted(g_at, target))  # first breakpoint where g reaches the target
-    if k == len(times):
-        t0, g0, s0 = (times[-1], g_at[-1], slopes[-1]) if len(times) else (left, g, slope)
-    else:
-        t0 = times[k - 1] if k > 0 else left
-        g0 = g_at[k - 1] if k > 0 else g
-        s0 = seg_slopes[k]
-    return float(t0 + (target - g0) / s0) if s0 > 0 else float(t0)
+    events = []
+    for y, vj, low, high in zip(y0.tolist(), v.tolist(), lo.tolist(), hi.tolist(), strict=True):
+        t_a, t_b = (low - y) / vj, (high - y) / vj
+        t_in, t_out = (t_a, t_b) if t_a < t_b else (t_b, t_a)  # free for t_in < t < t_out
+        w = 2.0 * vj * vj
+        if t_in <= left < t_out:
+            slope += w
+        if left < t_in <= right:
+            events.append((t_in, w))
+        if left < t_out <= right:
+            events.append((t_out, -w))
+    events.sort(key=lambda e: e[0])
+    t0, g0 = left, g
+    for t, dw in events:
+        g_t = g0 + slope * (t - t0)
+        if g_t >= target:  # the root is before this breakpoint
+            break
+        t0, g0 = t, g_t
+        slope += dw
+    return float(t0 + (target - g0) / slope) if slope > 0 else float(t0)
 
 
 class FreeSetGram:

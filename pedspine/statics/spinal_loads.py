@@ -161,7 +161,9 @@ class SpinalColumn:
         n = geometry.n_muscles
         count = np.ones(len(muscle))
         on_muscle = np.bincount(muscle, count, minlength=n)
-        above_count = np.stack([np.bincount(muscle, row, minlength=n) for row in above_point])
+        above_count = np.array(
+            [np.bincount(muscle, row, minlength=n) for row in above_point]
+        ).reshape(len(above_point), n)  # no levels: (0, n)
         crossing = ((above_count > 0) & (above_count < on_muscle)).any(axis=0)
         self._points = np.flatnonzero(crossing[muscle])
         self._above_point = above_point[:, self._points]
