@@ -157,14 +157,24 @@ class FreeSetGram:
 
     def set_free(self, free: np.ndarray) -> None:
         """Move to another free set: rank updates for the variables that change."""
-        changed = free != self.free
-        n_changed = int(np.count_nonzero(changed))
-        if n_changed > REBUILD_SHARE * np.count_nonzero(free):
+        changed = np.flatnonzero(free != self.free)
+        if len(changed) > REBUILD_SHARE * np.count_nonzero(free):
             self._build(free)
-        elif n_changed:
-            self.matrix = self._add(self.matrix, changed, np.where(free, 1.0, -1.0))
+        elif len(changed):
+            self._update(changed, free[changed])
             self.free = free
             self.factor = None
+
+    def _update(self, changed: np.ndarray, entering: np.ndarray) -> None:
+        """Rank update for a few variables (indices ``changed``; ``entering``: joining F)."""
+        single = self.single[changed]
+        dense, sign = changed[~single], np.where(entering[~single], 0.5, -0.5)
+        if len(dense):
+            rows = self.at[dense]
+            self.matrix += rows.T @ (rows * sign[:, None])
+        for i, enters in zip(changed[single].tolist(), entering[single].tolist(), strict=True):
+            r, half = self.single_row[i], self.single_half_square[i]
+            self.matrix[r, r] += half if enters else -half
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         """``(A_F A_F' / 2)^-1 rhs``; LinAlgError when the matrix is not positive definite
