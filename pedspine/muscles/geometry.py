@@ -43,6 +43,9 @@ class MuscleGeometryState:
         active: (n_points,) which points are part of the paths at this pose.
         point_force_per_tension: (n_points, 3) force (N, ground axes) each path point receives
             per newton of its muscle's tension (zero for inactive points).
+        pair_wrench_per_tension: (n_pairs, 6) ``[force_N, moment_Nm]`` (ground axes, moment
+            about the ground origin) the path points of each (muscle, body) pair apply to
+            the body per newton of tension (pairs: :attr:`MuscleGeometry.pair_muscle_index`).
     """
 
     lengths_m: np.ndarray
@@ -50,6 +53,7 @@ class MuscleGeometryState:
     points_in_ground_m: np.ndarray
     active: np.ndarray
     point_force_per_tension: np.ndarray
+    pair_wrench_per_tension: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -214,6 +218,16 @@ class MuscleGeometry:
         return self._paths.muscle_of
 
     @property
+    def pair_muscle_index(self) -> np.ndarray:
+        """(n_pairs,) muscle of each (muscle, body) pair of path points."""
+        return np.array([m for m, _ in self._pairs], dtype=int)
+
+    @property
+    def pair_body_index(self) -> np.ndarray:
+        """(n_pairs,) body of each pair, in the frame's body arrays."""
+        return np.array([b for _, b in self._pairs], dtype=int)
+
+    @property
     def bodies(self) -> tuple[str, ...]:
         """Body names in the order of :attr:`point_body_index` (the ground link last)."""
         return tuple(self.model.kinematic_layout.body_index)
@@ -250,11 +264,13 @@ class MuscleGeometry:
         c = np.zeros_like(points)
         c[end] = u
         c[start] -= u
+        # spatial force of each (muscle, body) pair about the ground origin (-: on the body)
+        w = self._point_to_pair @ np.hstack([c, cross(points, c)])
         if with_moment_arms:
-            arms = self._moment_arms(frame, points, c, active, dloc)
+            arms = self._moment_arms(frame, w, c, active, dloc)
         else:
             arms = sp.csr_matrix((self.n_muscles, self.n_coordinates))
-        return MuscleGeometryState(lengths, arms, points, active, -c)
+        return MuscleGeometryState(lengths, arms, points, active, -c, -w)
 
     def _locations(self, values: np.ndarray):
         """Point locations in their body frames (moving points evaluated) and the moving
@@ -282,9 +298,7 @@ class MuscleGeometry:
         active[point] = (lo <= cv) & (cv <= hi)
         return active
 
-    def _moment_arms(self, frame: Frame, points, c, active, dloc) -> sp.csr_matrix:
-        # spatial force of each (muscle, body) pair about the ground origin
-        w = self._point_to_pair @ np.hstack([c, cross(points, c)])
+    def _moment_arms(self, frame: Frame, w, c, active, dloc) -> sp.csr_matrix:
         # every pair's w . J[:, e] at once (a small dense product), then the pattern's terms
         terms = np.take((w @ frame.jacobian_extended).ravel(), self._sum_flat)
         terms *= self._sum_scale

@@ -154,20 +154,20 @@ class SpinalColumn:
         self._set_crossing_points(above[:, geometry.point_body_index], geometry)
 
     def _set_crossing_points(self, above_point: np.ndarray, geometry: MuscleGeometry) -> None:
-        """The path points of muscles that cross some level (points on both sides of it):
-        a muscle wholly above or below a level applies a zero net wrench to the part above,
-        so only these points enter :meth:`loads`."""
+        """The (muscle, body) pairs of path points of muscles that cross some level (points on
+        both sides of it): a muscle wholly above or below a level applies a zero net wrench
+        to the part above, so only these pairs enter :meth:`loads`."""
         muscle = geometry.point_muscle_index
         n = geometry.n_muscles
-        count = np.ones(len(muscle))
-        on_muscle = np.bincount(muscle, count, minlength=n)
+        on_muscle = np.bincount(muscle, minlength=n)
         above_count = np.array(
             [np.bincount(muscle, row, minlength=n) for row in above_point]
         ).reshape(len(above_point), n)  # no levels: (0, n)
         crossing = ((above_count > 0) & (above_count < on_muscle)).any(axis=0)
-        self._points = np.flatnonzero(crossing[muscle])
-        self._above_point = above_point[:, self._points]
-        self._point_muscle = muscle[self._points]
+        pair_muscle = geometry.pair_muscle_index
+        self._pairs = np.flatnonzero(crossing[pair_muscle])
+        self._above_pair = self._above_body[:, geometry.pair_body_index[self._pairs]]
+        self._pair_muscle = pair_muscle[self._pairs]
 
     def loads(
         self,
@@ -187,10 +187,12 @@ class SpinalColumn:
             supports: (body indices, points in ground (k, 3), forces (k, 3)) of the supports'
                 forces on the model, or None.
         """
-        tension = np.asarray(muscle_forces_N, dtype=float)[self._point_muscle]
-        force = state.point_force_per_tension[self._points] * tension[:, None]
-        points = state.points_in_ground_m[self._points]
-        applied = self._above_point @ np.hstack([force, cross(points, force)])
+        if state.pair_wrench_per_tension is None:
+            raise InvalidValueError(
+                "state.pair_wrench_per_tension", None, "a state from MuscleGeometry.at"
+            )
+        tension = np.asarray(muscle_forces_N, dtype=float)[self._pair_muscle]
+        applied = self._above_pair @ (state.pair_wrench_per_tension[self._pairs] * tension[:, None])
         if supports is not None and len(supports[0]):
             bodies, points, f = supports
             applied += self._above_body[:, bodies] @ np.hstack([f, cross(points, f)])
