@@ -218,6 +218,15 @@ class MuscleGeometry:
         return self._paths.muscle_of
 
     @property
+    def moment_arm_pattern(self) -> sp.csr_matrix:
+        """(n_muscles, n_coordinates) CSR pattern of every frame's moment arms (ones): their
+        ``data`` arrays follow its ``indices`` and ``indptr``."""
+        return sp.csr_matrix(
+            (np.ones(len(self._csr_indices)), self._csr_indices, self._csr_indptr),
+            shape=(self.n_muscles, self.n_coordinates),
+        )
+
+    @property
     def pair_muscle_index(self) -> np.ndarray:
         """(n_pairs,) muscle of each (muscle, body) pair of path points."""
         return np.array([m for m, _ in self._pairs], dtype=int)

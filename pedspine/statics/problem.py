@@ -52,29 +52,118 @@ class StaticOptimizationProblem:
         return float(x @ x)
 
 
+@dataclass(frozen=True)
+class ProblemStructure:
+    """What the QP keeps from frame to frame for one solver: A's CSC pattern (muscle columns
+    on the moment arms' fixed pattern, one entry per reserve, dense point-actuator columns)
+    and the bounds; :meth:`problem` fills in one frame's numbers.
+
+    Attributes:
+        indices, indptr: CSC arrays of A (int32).
+        entry_muscle: (nnz of the moment arms,) muscle of each muscle-column entry.
+        lower, upper: bounds of x.
+        shape: (n_coordinates, n_variables).
+    """
+
+    indices: np.ndarray
+    indptr: np.ndarray
+    entry_muscle: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    shape: tuple[int, int]
+    n_muscles: int
+    n_reserves: int
+    n_point_components: int
+
+    def columns(
+        self,
+        arms_data: np.ndarray,
+        capacity_N: np.ndarray,
+        reserve_optimal: np.ndarray,
+        points: np.ndarray,
+    ) -> sp.csc_matrix:
+        """``A = [R' diag(F) | diag(tau_opt) | points]`` as CSC, assembled from its parts'
+        arrays: the CSR arrays of R are the CSC arrays of R'; a reserve column has one
+        entry; point actuator columns are dense."""
+        data = np.concatenate(
+            [arms_data * capacity_N[self.entry_muscle], reserve_optimal, points.ravel(order="F")]
+        )
+        return sp.csc_matrix((data, self.indices, self.indptr), shape=self.shape)
+
+    def problem(
+        self,
+        arms_data: np.ndarray,
+        capacity_N: np.ndarray,
+        reserve_optimal: np.ndarray,
+        points: np.ndarray,
+        tau_required: np.ndarray,
+    ) -> StaticOptimizationProblem:
+        """The QP of one frame: ``arms_data`` the moment arms' CSR data on the pattern,
+        ``points`` the (n_coordinates, n_point_components) scaled point-actuator columns."""
+        return StaticOptimizationProblem(
+            self.columns(arms_data, capacity_N, reserve_optimal, points),
+            np.asarray(tau_required, dtype=float),
+            self.lower,
+            self.upper,
+            self.n_muscles,
+            self.n_reserves,
+            self.n_point_components,
+        )
+
+
 def _columns(
     arms: sp.csr_matrix, capacity_N: np.ndarray, reserve_optimal: np.ndarray, points: np.ndarray
 ) -> sp.csc_matrix:
-    """``[R' diag(F) | diag(tau_opt) | points]`` as CSC, assembled from its parts' arrays: the
-    CSR arrays of R are the CSC arrays of R'; a reserve column has one entry; point actuator
-    columns are dense."""
-    n_c = arms.shape[1]
-    n_m, n_r, n_p = arms.shape[0], len(reserve_optimal), points.shape[1]
-    per_muscle = np.diff(arms.indptr)
-    data = np.concatenate(
-        [arms.data * np.repeat(capacity_N, per_muscle), reserve_optimal, points.ravel(order="F")]
-    )
-    indices = np.concatenate([arms.indices, np.arange(n_r), np.tile(np.arange(n_c), n_p)]).astype(
-        np.int32
-    )
+    """``[R' diag(F) | diag(tau_opt) | points]`` as CSC (see :meth:`ProblemStructure.columns`)."""
+    structure = problem_structure(arms, len(reserve_optimal), points.shape[1], np.inf)
+    return structure.columns(arms.data, capacity_N, reserve_optimal, points)
+
+
+def problem_structure(
+    arms_pattern: sp.csr_matrix,
+    n_reserves: int,
+    n_point_components: int,
+    reserve_bound: float,
+    activation_bounds: tuple[np.ndarray, np.ndarray] | None = None,
+) -> ProblemStructure:
+    """The structure of the QPs on the moment arms' pattern ``arms_pattern`` (muscles x
+    coordinates, CSR), with a reserve on every coordinate and ``n_point_components`` point
+    actuator columns (see :func:`build_problem` for the arguments)."""
+    n_m, n_c = arms_pattern.shape
+    n_r, n_p = n_reserves, n_point_components
+    indptr_m = arms_pattern.indptr
+    indices = np.concatenate([arms_pattern.indices, np.arange(n_r), np.tile(np.arange(n_c), n_p)])
     indptr = np.concatenate(
         [
-            arms.indptr,
-            arms.indptr[-1] + 1 + np.arange(n_r),
-            arms.indptr[-1] + n_r + n_c * (1 + np.arange(n_p)),
+            indptr_m,
+            indptr_m[-1] + 1 + np.arange(n_r),
+            indptr_m[-1] + n_r + n_c * (1 + np.arange(n_p)),
         ]
-    ).astype(np.int32)
-    return sp.csc_matrix((data, indices, indptr), shape=(n_c, n_m + n_r + n_p))
+    )
+    bound = UNBOUNDED if not np.isfinite(reserve_bound) else reserve_bound
+    a_low, a_high = activation_bounds or (np.zeros(n_m), np.ones(n_m))
+    lower = np.concatenate([a_low, np.full(n_r, -bound), -np.ones(n_p)])
+    upper = np.concatenate([a_high, np.full(n_r, bound), np.ones(n_p)])
+    for shared in (lower, upper):  # every frame's problem holds these arrays: read-only
+        shared.setflags(write=False)
+    return ProblemStructure(
+        indices.astype(np.int32),
+        indptr.astype(np.int32),
+        np.repeat(np.arange(n_m), np.diff(indptr_m)),
+        lower,
+        upper,
+        (n_c, n_m + n_r + n_p),
+        n_m,
+        n_r,
+        n_p,
+    )
+
+
+def point_columns(point_jacobians: np.ndarray, point_max_force_N: np.ndarray) -> np.ndarray:
+    """(n_coordinates, 3 n_points) point-actuator columns ``J_p' diag(f_max)``."""
+    n_p, _, n_c = point_jacobians.shape
+    jp = point_jacobians.transpose(2, 0, 1).reshape(n_c, 3 * n_p)
+    return jp * np.repeat(point_max_force_N, 3)[None, :]
 
 
 def build_problem(
@@ -100,15 +189,10 @@ def build_problem(
         activation_bounds: (lower, upper) per muscle; default [0, 1]. OpenSim's static
             optimisation bounds each muscle by its min/max control (0.01 for Thelen2003).
     """
-    n_m, n_c = moment_arms.shape
-    n_p = point_jacobians.shape[0]
-    jp = point_jacobians.transpose(2, 0, 1).reshape(n_c, 3 * n_p)
-    points = jp * np.repeat(point_max_force_N, 3)[None, :]
-    A = _columns(moment_arms.tocsr(), capacity_N, np.asarray(reserve_optimal, dtype=float), points)
-    bound = UNBOUNDED if not np.isfinite(reserve_bound) else reserve_bound
-    a_low, a_high = activation_bounds or (np.zeros(n_m), np.ones(n_m))
-    lower = np.concatenate([a_low, np.full(n_c, -bound), -np.ones(3 * n_p)])
-    upper = np.concatenate([a_high, np.full(n_c, bound), np.ones(3 * n_p)])
-    return StaticOptimizationProblem(
-        A, np.asarray(tau_required, dtype=float), lower, upper, n_m, n_c, 3 * n_p
+    arms = moment_arms.tocsr()
+    reserve_optimal = np.asarray(reserve_optimal, dtype=float)
+    structure = problem_structure(
+        arms, len(reserve_optimal), 3 * point_jacobians.shape[0], reserve_bound, activation_bounds
     )
+    points = point_columns(point_jacobians, point_max_force_N)
+    return structure.problem(arms.data, capacity_N, reserve_optimal, points, tau_required)

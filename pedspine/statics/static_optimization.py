@@ -25,7 +25,7 @@ from ..muscles.geometry import MuscleGeometry, MuscleGeometryState
 from ..threads import single_threaded
 from .inverse_dynamics import generalized_forces
 from .loads import Load, check_loads
-from .problem import StaticOptimizationProblem, build_problem
+from .problem import StaticOptimizationProblem, point_columns, problem_structure
 from .reserves import CoordinateReserves, PointActuator
 from .result import StaticOptimizationResult
 from .solver import QPSolution, QPSolver
@@ -111,6 +111,13 @@ class StaticOptimization:
             np.linalg.norm(model.pin_model.gravity.linear)
         )
         self._point_max_force_N = np.array([pa.max_force_N for pa in self.point_actuators])
+        self._structure = problem_structure(
+            self.geometry.moment_arm_pattern,
+            model.n_coordinates,
+            3 * len(self.point_actuators),
+            self.reserves.max_normalised,
+            self._activation_bounds,
+        )
         self._previous_x: np.ndarray | None = None
         self._data = model.pin_model.createData()
         self.last_timings_s: dict[str, float] = {}
@@ -153,15 +160,12 @@ class StaticOptimization:
         t1 = time.perf_counter()
         id_ = generalized_forces(frame, loads, wrench_joints=self.spine.wrench_joints)
         t2 = time.perf_counter()
-        problem = build_problem(
-            geometry.moment_arms,
+        problem = self._structure.problem(
+            geometry.moment_arms.data,
             capacity,
-            id_.forces,
             self._reserve_optimal,
-            self.reserves.max_normalised,
-            point_jac,
-            self._point_max_force_N,
-            self._activation_bounds,
+            point_columns(point_jac, self._point_max_force_N),
+            id_.forces,
         )
         self.last_timings_s = {
             "geometry": t1 - t0,
