@@ -29,9 +29,21 @@ def _thread_controller():
     return _controller
 
 
+@contextlib.contextmanager
 def single_threaded():
-    """Context manager: BLAS and OpenMP pools limited to one thread inside."""
+    """Context manager: BLAS and OpenMP pools limited to one thread inside, the caller's
+    settings restored on exit. Talks to threadpoolctl's library controllers directly (one
+    get and at most two set calls per library: threadpoolctl's ``limit`` costs ~35 us, a
+    percent of a solve); pools already at one thread (nested blocks) are left alone."""
     controller = _thread_controller()
-    if controller is None:
-        return contextlib.nullcontext()
-    return controller.limit(limits=1)
+    libraries = controller.lib_controllers if controller is not None else []
+    before = [lib.num_threads for lib in libraries]
+    changed = [lib for lib, n in zip(libraries, before, strict=True) if n != 1]
+    for lib in changed:
+        lib.set_num_threads(1)
+    try:
+        yield
+    finally:
+        for lib, n in zip(libraries, before, strict=True):
+            if n != 1:
+                lib.set_num_threads(n)
