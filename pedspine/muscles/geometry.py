@@ -182,21 +182,31 @@ class MuscleGeometry:
         self._sum_scale = self._ext_scale[ext]
 
     def _set_moving(self) -> None:
-        """Per moving point: (point, spec, value index of its x, y, z coordinates, groups);
-        a group is the axes one coordinate drives, with the pattern entry of its independent
-        coordinate and the chain factor (entry -1: a locked coordinate, no moment arm)."""
+        """Per moving point: (point, spec, value index of its x, y, z coordinates). Per term
+        of their moment arms (one per point and coordinate driving it, locked coordinates
+        left out): the moving point's position in that list, the point, the pattern entry of
+        the independent coordinate, the chain factor, the axes it drives and the rotation
+        of the point's own frame into its body's."""
         index = {c: i for i, c in enumerate(self.model.coordinates)}
-        moving = []
-        for k, p in self._paths.moving:
+        moving, terms = [], []
+        for j, (k, p) in enumerate(self._paths.moving):
             m = int(self._paths.muscle_of[k])
-            groups = []
+            moving.append((k, p, tuple(index[c] for c in p.coordinates)))
+            rotation = p.frame_rotation if p.frame_rotation is not None else np.eye(3)
             for cn in dict.fromkeys(p.coordinates):
-                axes = tuple(a for a, c in enumerate(p.coordinates) if c == cn)
                 ind, scale = self._moving_derivative(cn)
-                entry = self._pattern_entry[(m, self._col[ind])] if ind in self._col else -1
-                groups.append((axes, entry, scale))
-            moving.append((k, p, tuple(index[c] for c in p.coordinates), tuple(groups)))
+                if ind in self._col:
+                    axes = np.array([c == cn for c in p.coordinates], dtype=float)
+                    entry = self._pattern_entry[(m, self._col[ind])]
+                    terms.append((j, k, entry, scale, axes, rotation))
         self._moving = tuple(moving)
+        cols = list(zip(*terms, strict=True)) if terms else [()] * 6
+        self._moving_terms = (
+            *(np.array(col, dtype=int) for col in cols[:3]),
+            np.array(cols[3], dtype=float),
+            np.array(cols[4], dtype=float).reshape(-1, 3),
+            np.array(cols[5], dtype=float).reshape(-1, 3, 3),
+        )
 
     def _independent_of(self, coordinate: str) -> str | None:
         c = self.model.coordinates[coordinate]
@@ -282,23 +292,18 @@ class MuscleGeometry:
         return MuscleGeometryState(lengths, arms, points, active, -c, -w)
 
     def _locations(self, values: np.ndarray):
-        """Point locations in their body frames (moving points evaluated) and the moving
-        points' derivatives."""
+        """Point locations in their body frames (moving points evaluated) and the slopes of
+        the moving points' functions, (n_moving, 3) (None without moving points)."""
         loc = self._paths.location_m
-        dloc: list[tuple[int, int, float, np.ndarray]] = []  # point, entry, factor, dloc/dq
-        if self._moving:
-            loc = loc.copy()
-            vals = values.tolist()
-            for k, p, index, groups in self._moving:
-                loc[k], slopes = _moving_location(p, [vals[i] for i in index])
-                for axes, entry, scale in groups:
-                    if entry >= 0:
-                        e = np.zeros(3)
-                        e[list(axes)] = slopes[list(axes)]
-                        if p.frame_rotation is not None:
-                            e = p.frame_rotation @ e
-                        dloc.append((k, entry, scale, e))
-        return loc, dloc
+        if not self._moving:
+            return loc, None
+        loc = loc.copy()
+        vals = values.tolist()
+        slopes = []
+        for k, p, index in self._moving:
+            loc[k], slope = _moving_location(p, [vals[i] for i in index])
+            slopes.append(slope)
+        return loc, np.array(slopes)
 
     def _active(self, values: np.ndarray, n_points: int) -> np.ndarray:
         point, coord, lo, hi = self._paths.conditional
@@ -312,14 +317,21 @@ class MuscleGeometry:
         terms = np.take((w @ frame.jacobian_extended).ravel(), self._sum_flat)
         terms *= self._sum_scale
         dl = np.bincount(self._sum_entry, weights=terms, minlength=len(self._pattern_rows))
-        rot = frame.body_rotations
-        for k, entry, scale, dloc_dq in dloc:
-            if active[k]:
-                dl[entry] += scale * float(c[k] @ (rot[self._paths.body_of[k]] @ dloc_dq))
+        if dloc is not None and len(self._moving_terms[0]):
+            dl += self._moving_point_terms(frame, c, active, dloc)
         return sp.csr_matrix(
             (-dl, self._csr_indices, self._csr_indptr),
             shape=(self.n_muscles, self.n_coordinates),
         )
+
+    def _moving_point_terms(self, frame: Frame, c, active, slopes) -> np.ndarray:
+        """dL/dq entries of the moving points' own motion, ``c_k . R_b dloc/dq`` (zero for
+        inactive points), summed per pattern entry."""
+        j, k, entry, scale, axes, rotation = self._moving_terms
+        dloc = np.einsum("gij,gj->gi", rotation, slopes[j] * axes)  # in the body frame
+        rot = frame.body_rotations[self._paths.body_of[k]]
+        terms = scale * np.einsum("gi,gi->g", c[k], np.einsum("gij,gj->gi", rot, dloc))
+        return np.bincount(entry, terms * active[k], minlength=len(self._pattern_rows))
 
 
 def _moving_location(p, values: list[float]) -> tuple[np.ndarray, np.ndarray]:
