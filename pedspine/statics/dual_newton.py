@@ -198,11 +198,11 @@ def _refine(gram: FreeSetGram, b, x, r, lo, hi):
     with (A_F A_F' / 2) d = r. Newton's iterates are x(lam) recomputed from multipliers whose
     rounding floors the residual near 1e-9 of |b|; refining x itself removes that floor."""
     free = gram.free
-    rows = gram.at[free]
     lo_f, hi_f = lo[free], hi[free]
     for _ in range(REFINE_STEPS):
         x_new = x.copy()
-        x_new[free] = np.minimum(np.maximum(x[free] + 0.5 * (rows @ gram.solve(r)), lo_f), hi_f)
+        step = 0.5 * (gram.at @ gram.solve(r))[free]  # a full product: cheaper than gathering
+        x_new[free] = np.minimum(np.maximum(x[free] + step, lo_f), hi_f)
         r_new = b - x_new @ gram.at
         if np.abs(r_new).max() >= np.abs(r).max():
             break
