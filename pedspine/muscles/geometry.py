@@ -272,17 +272,7 @@ class MuscleGeometry:
         b = paths.body_of
         points = frame.points_in_ground(b, loc)
         active = self._active(frame.coordinate_values_si, len(points))
-        idx = np.flatnonzero(active)
-        same = paths.muscle_of[idx[1:]] == paths.muscle_of[idx[:-1]]
-        start, end = idx[:-1][same], idx[1:][same]
-        d = points[end] - points[start]
-        seg_len = np.sqrt(np.einsum("ij,ij->i", d, d))
-        lengths = np.bincount(paths.muscle_of[start], weights=seg_len, minlength=self.n_muscles)
-        u = d / seg_len[:, None]
-        # c = u_in - u_out: a point ends at most one segment and starts at most one
-        c = np.zeros_like(points)
-        c[end] = u
-        c[start] -= u
+        lengths, c = self._segments(points, active)
         # spatial force of each (muscle, body) pair about the ground origin (-: on the body)
         w = self._point_to_pair @ np.hstack([c, cross(points, c)])
         if with_moment_arms:
@@ -290,6 +280,26 @@ class MuscleGeometry:
         else:
             arms = sp.csr_matrix((self.n_muscles, self.n_coordinates))
         return MuscleGeometryState(lengths, arms, points, active, -c, -w)
+
+    def _segments(self, points: np.ndarray, active: np.ndarray):
+        """Path lengths and ``c = u_in - u_out`` at every point (zero when inactive), from
+        the consecutive active points: pairs of two muscles' points are masked out."""
+        muscle_of = self._paths.muscle_of
+        idx = np.flatnonzero(active)
+        first = muscle_of[idx[:-1]]
+        same = first == muscle_of[idx[1:]]
+        on_path = points[idx]
+        d = on_path[1:] - on_path[:-1]
+        seg_len = np.sqrt(np.einsum("ij,ij->i", d, d))
+        lengths = np.bincount(first, weights=seg_len * same, minlength=self.n_muscles)
+        u = d / np.where(same, seg_len, 1.0)[:, None]
+        u *= same[:, None]  # zero between two muscles
+        c_on_path = np.zeros_like(on_path)
+        c_on_path[1:] += u
+        c_on_path[:-1] -= u
+        c = np.zeros_like(points)
+        c[idx] = c_on_path
+        return lengths, c
 
     def _locations(self, values: np.ndarray):
         """Point locations in their body frames (moving points evaluated) and the slopes of
