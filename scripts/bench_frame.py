@@ -34,8 +34,14 @@ OLD_MS = {"adult_male": (4.19, 46.6), "cyclistFullBodyMuscle": (5.82, 67.7)}
 TARGET_TOTAL_MS, TARGET_SPINAL_MS, THREAD_SLACK = 3.0, 0.5, 1.2
 
 
-def measure(repeat: int) -> dict:
-    """Median ms per pose, in this process: {model: (total, spinal loads, QP)}."""
+STAGES = ("geometry", "inverse_dynamics", "build_qp", "qp", "spinal_loads")
+
+
+def measure(repeat: int, stages: dict | None = None) -> dict:
+    """Median ms per pose, in this process: {model: (total, spinal loads, QP)}. When
+    ``stages`` is given it receives {model: {stage: median ms}} (``last_timings_s``:
+    "geometry" includes capacities and support Jacobians; the rest of the total is the
+    frame's kinematics and the call's own overhead)."""
     sys.path.insert(0, str(REPO / "scripts"))
     from bench_statics import bench_poses, floor_actuators
 
@@ -46,15 +52,18 @@ def measure(repeat: int) -> dict:
         model = Model.shipped(name)
         so = StaticOptimization(model, point_actuators=floor_actuators())
         poses = bench_poses(model)
-        total, spinal, qp = [], [], []
+        total, per_stage = [], {k: [] for k in STAGES}
         for _ in range(repeat):
             for q in poses:
                 t0 = time.perf_counter()
                 so.solve(q)
                 total.append(time.perf_counter() - t0)
-                spinal.append(so.last_timings_s["spinal_loads"])
-                qp.append(so.last_timings_s["qp"])
-        out[name] = tuple(1e3 * statistics.median(v) for v in (total, spinal, qp))
+                for k in STAGES:
+                    per_stage[k].append(so.last_timings_s[k])
+        median = {k: 1e3 * statistics.median(v) for k, v in per_stage.items()}
+        out[name] = (1e3 * statistics.median(total), median["spinal_loads"], median["qp"])
+        if stages is not None:
+            stages[name] = median
     return out
 
 
@@ -80,7 +89,7 @@ def run_child(single_thread: bool, busy: bool, repeat: int) -> dict:
         if spinner:
             stop.set()
             spinner.join()
-    return json.loads(done.stdout.strip().splitlines()[-1])
+    return json.loads(done.stdout.strip().splitlines()[-1])  # {"figures": ..., "stages": ...}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -89,13 +98,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.child:
-        print(json.dumps(measure(args.repeat)))
+        stages: dict = {}
+        figures = measure(args.repeat, stages)
+        print(json.dumps({"figures": figures, "stages": stages}))
         return 0
-    runs = {
+    children = {
         (single, busy): run_child(single, busy, args.repeat)
         for busy in (False, True)
         for single in (True, False)
     }
+    runs = {key: child["figures"] for key, child in children.items()}
     for name in MODELS:
         old_so, old_spinal = OLD_MS[name]
         print(f"{name} (old at e29e716: SO {old_so:.2f} + spinal loads {old_spinal:.1f} ms)")
@@ -115,6 +127,10 @@ def main(argv: list[str] | None = None) -> int:
                 f"(target <= {THREAD_SLACK}: {'met' if ratio <= THREAD_SLACK else 'NOT met'})"
             )
         best = runs[(True, False)][name]
+        stage_ms = children[(True, False)]["stages"][name]
+        stages = ", ".join(f"{k} {v:.2f}" for k, v in stage_ms.items())
+        rest = best[0] - sum(stage_ms.values())
+        print(f"  stages (ms, 1 thread, other core idle): {stages}, rest {rest:.2f}")
         print(
             f"  targets: SO + spinal <= {TARGET_TOTAL_MS} ms "
             f"{'met' if best[0] <= TARGET_TOTAL_MS else 'NOT met'}, spinal <= "

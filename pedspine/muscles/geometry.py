@@ -176,9 +176,11 @@ class MuscleGeometry:
                     ext_ix.append(e)
         self._sum_entry = np.array(entry, dtype=int)
         ext = np.array(ext_ix, dtype=int)
-        n_ext = len(self._ext_col)
-        # position of (pair, extended column) in the flat (n_pairs, n_ext) product W J
-        self._sum_flat = np.array(pair_ix, dtype=int) * n_ext + ext
+        # only the pairs and columns some term uses enter the product W J (about 2/3 of it)
+        self._used_pairs, pair_pos = np.unique(np.array(pair_ix, dtype=int), return_inverse=True)
+        self._used_ext, ext_pos = np.unique(ext, return_inverse=True)
+        # position of (pair, extended column) in the flat (used pairs, used columns) product
+        self._sum_flat = pair_pos * len(self._used_ext) + ext_pos
         self._sum_scale = self._ext_scale[ext]
 
     def _set_moving(self) -> None:
@@ -324,7 +326,8 @@ class MuscleGeometry:
 
     def _moment_arms(self, frame: Frame, w, c, active, dloc) -> sp.csr_matrix:
         # every pair's w . J[:, e] at once (a small dense product), then the pattern's terms
-        terms = np.take((w @ frame.jacobian_extended).ravel(), self._sum_flat)
+        product = np.take(w, self._used_pairs, axis=0) @ frame.jacobian_extended[:, self._used_ext]
+        terms = np.take(product.ravel(), self._sum_flat)
         terms *= self._sum_scale
         dl = np.bincount(self._sum_entry, weights=terms, minlength=len(self._pattern_rows))
         if dloc is not None and len(self._moving_terms[0]):
