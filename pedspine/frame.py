@@ -125,11 +125,12 @@ class Frame:
         self.acceleration = model.coordinate_array("acceleration", acceleration)
         self.data = data if data is not None else pm.createData()
         pin.computeJointJacobians(pm, self.data, self.q)
-        # one list of the joints' placements (tolist() is one call; indexing a StdVec per
-        # element costs more); bodies as their joint's placement times the body's offset, as
-        # Pinocchio's updateFramePlacements computes oMf
+        # the joints' placements from one tolist() (indexing a StdVec per element costs
+        # more); the bodies' frames by Pinocchio itself (bit for bit its oMf), one per body
         self.joint_placements = np.array([m.homogeneous for m in self.data.oMi.tolist()])
-        bodies = self.joint_placements[self.layout.body_joint] @ self.layout.transform_body_to_joint
+        update = pin.updateFramePlacement
+        ids = self.layout.body_frame_ids.tolist()
+        bodies = np.array([update(pm, self.data, f).homogeneous for f in ids])
         self.body_rotations = np.ascontiguousarray(bodies[:, :3, :3])  # contiguous: np.take
         self.body_origins = np.ascontiguousarray(bodies[:, :3, 3])
         self.jacobian_extended = np.array(self.data.J).reshape(6, -1)  # (6, 1) comes as (6,)

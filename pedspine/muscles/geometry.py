@@ -292,7 +292,7 @@ class MuscleGeometry:
         same = first == muscle_of[idx[1:]]
         on_path = points[idx]
         d = on_path[1:] - on_path[:-1]
-        seg_len = np.sqrt(np.einsum("ij,ij->i", d, d))
+        seg_len = np.linalg.norm(d, axis=1)
         lengths = np.bincount(first, weights=seg_len * same, minlength=self.n_muscles)
         u = d / np.where(same, seg_len, 1.0)[:, None]
         u *= same[:, None]  # zero between two muscles
