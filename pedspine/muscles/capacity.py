@@ -157,24 +157,39 @@ class MillardActiveForceLength:
 
     def __call__(self, norm_length: np.ndarray) -> np.ndarray:
         x = np.atleast_1d(np.asarray(norm_length, dtype=float))
-        out = np.full_like(x, self.minimum_value)
-        inside = (x > self.x_range[0]) & (x < self.x_range[1])
-        if not np.any(inside):
-            return out
-        xi = x[inside]
-        # one table over the five sections: x increases through them, and section + u is
-        # continuous at their joints (u = 1 of one section is u = 0 of the next)
-        su = np.interp(xi, self._x_table_all, self._su_table)
-        section = np.minimum(su.astype(int), 4)
-        u = su - section
-        xp, dxp = self._x_poly_t[:, section], self._dx_poly_t[:, section]
-        for _ in range(self.NEWTON_STEPS):
-            slope = _horner_t(dxp, u)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                step = np.where(slope > 0, (_horner_t(xp, u) - xi) / slope, 0.0)
-            u = np.minimum(np.maximum(u - step, 0.0), 1.0)
-        out[inside] = _horner_t(self._y_poly_t[:, section], u)
+        return millard_active_force_length((self,), x, np.zeros(len(x), dtype=int))
+
+
+def millard_active_force_length(
+    curves: Sequence[MillardActiveForceLength], x: np.ndarray, curve_of: np.ndarray
+) -> np.ndarray:
+    """Several Millard curves in one pass: ``x[i]`` (normalised fibre length) on curve
+    ``curves[curve_of[i]]``. Each curve's table gives the start (one table over its five
+    sections: x increases through them, and section + u is continuous at their joints); the
+    Newton steps run on all values together."""
+    out = np.array([c.minimum_value for c in curves])[curve_of]
+    x_lo = np.array([c.x_range[0] for c in curves])[curve_of]
+    x_hi = np.array([c.x_range[1] for c in curves])[curve_of]
+    inside = (x > x_lo) & (x < x_hi)
+    if not np.any(inside):
         return out
+    xi, gi = x[inside], curve_of[inside]
+    su = np.empty_like(xi)
+    for g, curve in enumerate(curves):
+        on = gi == g
+        su[on] = np.interp(xi[on], curve._x_table_all, curve._su_table)
+    section = np.minimum(su.astype(int), 4)
+    u = su - section
+    column = 5 * gi + section  # the section's column in the curves' stacked polynomials
+    xp = np.hstack([c._x_poly_t for c in curves])[:, column]
+    dxp = np.hstack([c._dx_poly_t for c in curves])[:, column]
+    for _ in range(MillardActiveForceLength.NEWTON_STEPS):
+        slope = _horner_t(dxp, u)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = np.where(slope > 0, (_horner_t(xp, u) - xi) / slope, 0.0)
+        u = np.minimum(np.maximum(u - step, 0.0), 1.0)
+    out[inside] = _horner_t(np.hstack([c._y_poly_t for c in curves])[:, column], u)
+    return out
 
 
 def _horner_t(coefficients: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -215,10 +230,12 @@ class MuscleCapacity:
             else None
             for m in muscles
         ]
-        self._millard_groups = [
-            (np.array([k == key for k in keys]), MillardActiveForceLength(*key))
-            for key in sorted({k for k in keys if k is not None})
-        ]
+        distinct = sorted({k for k in keys if k is not None})
+        self._millard_curves = tuple(MillardActiveForceLength(*key) for key in distinct)
+        self._millard_index = np.flatnonzero([k is not None for k in keys])
+        self._millard_curve_of = np.array(
+            [distinct.index(keys[i]) for i in self._millard_index], dtype=int
+        )
         self._kshape = np.array(
             [m.properties.get("KshapeActive", THELEN_KSHAPE_ACTIVE_DEFAULT) for m in muscles]
         )
@@ -238,24 +255,41 @@ class MuscleCapacity:
             return self.f0_N.copy()
         fiber, cos_alpha = self.fiber_state(lengths_m)
         norm = fiber / self.l0_m
+        return (
+            self.f0_N
+            * self._active_force_length(norm, cos_alpha)
+            * self._projection(norm, cos_alpha)
+        )
+
+    def _active_force_length(self, norm: np.ndarray, cos_alpha: np.ndarray) -> np.ndarray:
+        """Active force-length multiplier of each muscle's own curve (types absent from the
+        model skipped)."""
         fl = np.ones_like(norm)
-        fl[self._thelen] = thelen_active_force_length(
-            norm[self._thelen], self._kshape[self._thelen]
-        )
-        fl[self._thelen & (cos_alpha < THELEN_MIN_COS_PENNATION)] = 0.0
-        for members, curve in self._millard_groups:
-            fl[members] = curve(norm[members])
-        lo, hi = DE_GROOTE_NORM_FIBER_LENGTH_RANGE
-        fl[self._degroote] = de_groote_active_force_length(
-            np.clip(norm[self._degroote], lo, hi), self._width[self._degroote]
-        )
-        # what OpenSim 4.6 reports to static optimisation (module docstring): Thelen2003 the
-        # force along the tendon, DeGrooteFregly2016 along the fibre, Millard2012 projected
-        # with the angle of the normalised fibre length
+        thelen = self._thelen
+        if thelen.any():
+            fl[thelen] = thelen_active_force_length(norm[thelen], self._kshape[thelen])
+            fl[thelen & (cos_alpha < THELEN_MIN_COS_PENNATION)] = 0.0
+        if len(self._millard_index):
+            fl[self._millard_index] = millard_active_force_length(
+                self._millard_curves, norm[self._millard_index], self._millard_curve_of
+            )
+        degroote = self._degroote
+        if degroote.any():
+            lo, hi = DE_GROOTE_NORM_FIBER_LENGTH_RANGE
+            fl[degroote] = de_groote_active_force_length(
+                np.clip(norm[degroote], lo, hi), self._width[degroote]
+            )
+        return fl
+
+    def _projection(self, norm: np.ndarray, cos_alpha: np.ndarray) -> np.ndarray:
+        """What OpenSim 4.6 reports to static optimisation (module docstring): Thelen2003 the
+        force along the tendon, DeGrooteFregly2016 along the fibre, Millard2012 projected
+        with the angle of the normalised fibre length."""
         projection = np.where(self._thelen, cos_alpha, 1.0)
         millard = self._millard
-        h, n = self.height_m[millard], norm[millard]
-        ratio = np.divide(h, n, out=np.zeros_like(h), where=n > 0)  # a slack fibre: h = n = 0
-        sin_normalised = np.clip(ratio, 0.0, MILLARD_MAX_SIN)
-        projection[millard] = np.sqrt(1.0 - sin_normalised**2)
-        return self.f0_N * fl * projection
+        if millard.any():
+            h, n = self.height_m[millard], norm[millard]
+            ratio = np.divide(h, n, out=np.zeros_like(h), where=n > 0)  # slack fibre: h = n = 0
+            sin_normalised = np.clip(ratio, 0.0, MILLARD_MAX_SIN)
+            projection[millard] = np.sqrt(1.0 - sin_normalised**2)
+        return projection
