@@ -120,11 +120,13 @@ class StaticOptimization:
         )
         self._previous_x: np.ndarray | None = None
         self._data = model.pin_model.createData()
+        self._last_support: tuple[Frame | None, np.ndarray | None] = (None, None)
         self.last_timings_s: dict[str, float] = {}
 
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
         state["_data"] = None  # Pinocchio's Data is scratch space: made anew after unpickling
+        state["_last_support"] = (None, None)
         return state
 
     def __setstate__(self, state: dict) -> None:
@@ -142,8 +144,15 @@ class StaticOptimization:
             frame = self.frame(frame)
         if not self.point_actuators:
             return np.zeros((0, 3, self.model.n_coordinates))
-        points = frame.points_in_ground(self._point_body, self._point_location)
-        return frame.point_jacobians(self._point_body, points)
+        return frame.point_jacobians(self._point_body, self._support_points(frame))
+
+    def _support_points(self, frame: Frame) -> np.ndarray:
+        """(n_point_actuators, 3) ground positions of the actuator points, computed once per
+        frame (the Jacobians and the spinal loads both read them)."""
+        if self._last_support[0] is not frame:
+            points = frame.points_in_ground(self._point_body, self._point_location)
+            self._last_support = (frame, points)
+        return self._last_support[1]
 
     def build(
         self, frame: Frame | np.ndarray, loads: Sequence[Load] = ()
@@ -209,12 +218,13 @@ class StaticOptimization:
         forces = a * capacity
         reserves = x[nm : nm + nc] * self._reserve_optimal
         point_forces = x[nm + nc :].reshape(-1, 3) * self._point_max_force_N.reshape(-1, 1)
-        points = frame.points_in_ground(self._point_body, self._point_location)
+        points = self._support_points(frame)
         spinal = self.spine.loads(
             frame, wrenches, geometry, forces, (self._point_body, points, point_forces), reserves
         )
         arms = geometry.moment_arms
-        actuated = np.bincount(arms.indices, weights=np.abs(arms.data), minlength=nc) > 0
+        actuated = np.zeros(nc, dtype=bool)
+        actuated[arms.indices[np.abs(arms.data) > 0]] = True
         return StaticOptimizationResult(
             muscle_names=self._names[0],
             coordinate_names=self._names[1],
