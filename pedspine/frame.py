@@ -125,12 +125,14 @@ class Frame:
         self.acceleration = model.coordinate_array("acceleration", acceleration)
         self.data = data if data is not None else pm.createData()
         pin.computeJointJacobians(pm, self.data, self.q)
-        pin.updateFramePlacements(pm, self.data)
-        self.joint_placements = np.array([m.homogeneous for m in self.data.oMi])
-        frames = self.data.oMf
-        bodies = np.array([frames[f].homogeneous for f in self.layout.body_frame_ids.tolist()])
-        self.body_rotations = bodies[:, :3, :3]
-        self.body_origins = bodies[:, :3, 3]
+        # the joints' placements from one tolist() (indexing a StdVec per element costs
+        # more); the bodies' frames by Pinocchio itself (bit for bit its oMf), one per body
+        self.joint_placements = np.array([m.homogeneous for m in self.data.oMi.tolist()])
+        update = pin.updateFramePlacement
+        ids = self.layout.body_frame_ids.tolist()
+        bodies = np.array([update(pm, self.data, f).homogeneous for f in ids])
+        self.body_rotations = np.ascontiguousarray(bodies[:, :3, :3])  # contiguous: np.take
+        self.body_origins = np.ascontiguousarray(bodies[:, :3, 3])
         self.jacobian_extended = np.array(self.data.J).reshape(6, -1)  # (6, 1) comes as (6,)
         self.coordinate_values_si = model.coordinate_vector(self.q)
 
@@ -149,8 +151,9 @@ class Frame:
 
     def points_in_ground(self, body_indices: np.ndarray, points_in_body_m: np.ndarray):
         """(k, 3) ground positions (m) of points given in their bodies' frames."""
-        rot = self.body_rotations[body_indices]
-        return np.einsum("kij,kj->ki", rot, points_in_body_m) + self.body_origins[body_indices]
+        rot = np.take(self.body_rotations, body_indices, axis=0)
+        origin = np.take(self.body_origins, body_indices, axis=0)
+        return np.einsum("kij,kj->ki", rot, points_in_body_m) + origin
 
     def point_jacobians(self, body_indices: np.ndarray, points_in_ground_m: np.ndarray):
         """(k, 3, n_coordinates) Jacobians of points fixed to bodies (ground axes, m per rad

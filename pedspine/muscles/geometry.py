@@ -43,6 +43,9 @@ class MuscleGeometryState:
         active: (n_points,) which points are part of the paths at this pose.
         point_force_per_tension: (n_points, 3) force (N, ground axes) each path point receives
             per newton of its muscle's tension (zero for inactive points).
+        pair_wrench_per_tension: (n_pairs, 6) ``[force_N, moment_Nm]`` (ground axes, moment
+            about the ground origin) the path points of each (muscle, body) pair apply to
+            the body per newton of tension (pairs: :attr:`MuscleGeometry.pair_muscle_index`).
     """
 
     lengths_m: np.ndarray
@@ -50,6 +53,7 @@ class MuscleGeometryState:
     points_in_ground_m: np.ndarray
     active: np.ndarray
     point_force_per_tension: np.ndarray
+    pair_wrench_per_tension: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -109,6 +113,7 @@ class MuscleGeometry:
         self._set_pairs()
         self._set_pattern()
         self._set_sums()
+        self._set_moving()
 
     # -- layout (once per model) ------------------------------------------------------------
     def _set_pairs(self) -> None:
@@ -151,8 +156,12 @@ class MuscleGeometry:
         )
         self._csr_indptr = pattern.indptr
         self._csr_indices = pattern.indices
-        self._csr_order = pattern.data.astype(int)  # position in (rows, cols) of each entry
-        self._pattern_entry = {(r, c): e for e, (r, c) in enumerate(zip(rows, cols, strict=True))}
+        # (muscle, coordinate) -> position of the entry in the CSR arrays
+        position = np.empty(len(rows), dtype=int)
+        position[pattern.data.astype(int)] = np.arange(len(rows))
+        self._pattern_entry = {
+            (r, c): int(position[e]) for e, (r, c) in enumerate(zip(rows, cols, strict=True))
+        }
 
     def _set_sums(self) -> None:
         """Each pattern entry (muscle, coordinate) sums ``w_pair . J[:, e]`` over the muscle's
@@ -166,9 +175,40 @@ class MuscleGeometry:
                     pair_ix.append(pi)
                     ext_ix.append(e)
         self._sum_entry = np.array(entry, dtype=int)
-        self._sum_pair = np.array(pair_ix, dtype=int)
-        self._sum_ext = np.array(ext_ix, dtype=int)
-        self._sum_scale = self._ext_scale[self._sum_ext]
+        ext = np.array(ext_ix, dtype=int)
+        # only the pairs and columns some term uses enter the product W J (about 2/3 of it)
+        self._used_pairs, pair_pos = np.unique(np.array(pair_ix, dtype=int), return_inverse=True)
+        self._used_ext, ext_pos = np.unique(ext, return_inverse=True)
+        # position of (pair, extended column) in the flat (used pairs, used columns) product
+        self._sum_flat = pair_pos * len(self._used_ext) + ext_pos
+        self._sum_scale = self._ext_scale[ext]
+
+    def _set_moving(self) -> None:
+        """Per moving point: (point, spec, value index of its x, y, z coordinates). Per term
+        of their moment arms (one per point and coordinate driving it, locked coordinates
+        left out): the moving point's position in that list, the point, the pattern entry of
+        the independent coordinate, the chain factor, the axes it drives and the rotation
+        of the point's own frame into its body's."""
+        index = {c: i for i, c in enumerate(self.model.coordinates)}
+        moving, terms = [], []
+        for j, (k, p) in enumerate(self._paths.moving):
+            m = int(self._paths.muscle_of[k])
+            moving.append((k, p, tuple(index[c] for c in p.coordinates)))
+            rotation = p.frame_rotation if p.frame_rotation is not None else np.eye(3)
+            for cn in dict.fromkeys(p.coordinates):
+                ind, scale = self._moving_derivative(cn)
+                if ind in self._col:
+                    axes = np.array([c == cn for c in p.coordinates], dtype=float)
+                    entry = self._pattern_entry[(m, self._col[ind])]
+                    terms.append((j, k, entry, scale, axes, rotation))
+        self._moving = tuple(moving)
+        cols = list(zip(*terms, strict=True)) if terms else [()] * 6
+        self._moving_terms = (
+            *(np.array(col, dtype=int) for col in cols[:3]),
+            np.array(cols[3], dtype=float),
+            np.array(cols[4], dtype=float).reshape(-1, 3),
+            np.array(cols[5], dtype=float).reshape(-1, 3, 3),
+        )
 
     def _independent_of(self, coordinate: str) -> str | None:
         c = self.model.coordinates[coordinate]
@@ -188,6 +228,25 @@ class MuscleGeometry:
     def point_muscle_index(self) -> np.ndarray:
         """(n_points,) index of the muscle each path point belongs to (points in path order)."""
         return self._paths.muscle_of
+
+    @property
+    def moment_arm_pattern(self) -> sp.csr_matrix:
+        """(n_muscles, n_coordinates) CSR pattern of every frame's moment arms (ones): their
+        ``data`` arrays follow its ``indices`` and ``indptr``."""
+        return sp.csr_matrix(
+            (np.ones(len(self._csr_indices)), self._csr_indices, self._csr_indptr),
+            shape=(self.n_muscles, self.n_coordinates),
+        )
+
+    @property
+    def pair_muscle_index(self) -> np.ndarray:
+        """(n_pairs,) muscle of each (muscle, body) pair of path points."""
+        return np.array([m for m, _ in self._pairs], dtype=int)
+
+    @property
+    def pair_body_index(self) -> np.ndarray:
+        """(n_pairs,) body of each pair, in the frame's body arrays."""
+        return np.array([b for _, b in self._pairs], dtype=int)
 
     @property
     def bodies(self) -> tuple[str, ...]:
@@ -215,35 +274,48 @@ class MuscleGeometry:
         b = paths.body_of
         points = frame.points_in_ground(b, loc)
         active = self._active(frame.coordinate_values_si, len(points))
-        idx = np.flatnonzero(active)
-        same = paths.muscle_of[idx[1:]] == paths.muscle_of[idx[:-1]]
-        start, end = idx[:-1][same], idx[1:][same]
-        d = points[end] - points[start]
-        seg_len = np.linalg.norm(d, axis=1)
-        lengths = np.bincount(paths.muscle_of[start], weights=seg_len, minlength=self.n_muscles)
-        u = d / seg_len[:, None]
-        n = len(points)
-        c = np.stack(
-            [np.bincount(end, u[:, j], n) - np.bincount(start, u[:, j], n) for j in range(3)],
-            axis=1,
-        )
+        lengths, c = self._segments(points, active)
+        # spatial force of each (muscle, body) pair about the ground origin (-: on the body)
+        w = self._point_to_pair @ np.hstack([c, cross(points, c)])
         if with_moment_arms:
-            arms = self._moment_arms(frame, points, c, active, dloc)
+            arms = self._moment_arms(frame, w, c, active, dloc)
         else:
             arms = sp.csr_matrix((self.n_muscles, self.n_coordinates))
-        return MuscleGeometryState(lengths, arms, points, active, -c)
+        return MuscleGeometryState(lengths, arms, points, active, -c, -w)
+
+    def _segments(self, points: np.ndarray, active: np.ndarray):
+        """Path lengths and ``c = u_in - u_out`` at every point (zero when inactive), from
+        the consecutive active points: pairs of two muscles' points are masked out."""
+        muscle_of = self._paths.muscle_of
+        idx = np.flatnonzero(active)
+        first = muscle_of[idx[:-1]]
+        same = first == muscle_of[idx[1:]]
+        on_path = points[idx]
+        d = on_path[1:] - on_path[:-1]
+        seg_len = np.linalg.norm(d, axis=1)
+        lengths = np.bincount(first, weights=seg_len * same, minlength=self.n_muscles)
+        u = d / np.where(same, seg_len, 1.0)[:, None]
+        u *= same[:, None]  # zero between two muscles
+        c_on_path = np.zeros_like(on_path)
+        c_on_path[1:] += u
+        c_on_path[:-1] -= u
+        c = np.zeros_like(points)
+        c[idx] = c_on_path
+        return lengths, c
 
     def _locations(self, values: np.ndarray):
-        """Point locations in their body frames (moving points evaluated) and the moving
-        points' derivatives."""
+        """Point locations in their body frames (moving points evaluated) and the slopes of
+        the moving points' functions, (n_moving, 3) (None without moving points)."""
         loc = self._paths.location_m
-        dloc: dict[int, list[tuple[str, np.ndarray]]] = {}
-        if self._paths.moving:
-            loc = loc.copy()
-            by_name = dict(zip(self.model.coordinates, values.tolist(), strict=True))
-            for k, p in self._paths.moving:
-                loc[k], dloc[k] = _moving_location(p, by_name)
-        return loc, dloc
+        if not self._moving:
+            return loc, None
+        loc = loc.copy()
+        vals = values.tolist()
+        slopes = []
+        for k, p, index in self._moving:
+            loc[k], slope = _moving_location(p, [vals[i] for i in index])
+            slopes.append(slope)
+        return loc, np.array(slopes)
 
     def _active(self, values: np.ndarray, n_points: int) -> np.ndarray:
         point, coord, lo, hi = self._paths.conditional
@@ -252,43 +324,34 @@ class MuscleGeometry:
         active[point] = (lo <= cv) & (cv <= hi)
         return active
 
-    def _moment_arms(self, frame: Frame, points, c, active, dloc) -> sp.csr_matrix:
-        # spatial force of each (muscle, body) pair about the ground origin
-        w = self._point_to_pair @ np.hstack([c, cross(points, c)])
-        terms = np.einsum(
-            "ij,ji->i",
-            np.take(w, self._sum_pair, axis=0),
-            np.take(frame.jacobian_extended, self._sum_ext, axis=1),
-        )
+    def _moment_arms(self, frame: Frame, w, c, active, dloc) -> sp.csr_matrix:
+        # every pair's w . J[:, e] at once (a small dense product), then the pattern's terms
+        product = np.take(w, self._used_pairs, axis=0) @ frame.jacobian_extended[:, self._used_ext]
+        terms = np.take(product.ravel(), self._sum_flat)
         terms *= self._sum_scale
         dl = np.bincount(self._sum_entry, weights=terms, minlength=len(self._pattern_rows))
-        rot = frame.body_rotations
-        for k, derivs in dloc.items():
-            if not active[k]:
-                continue
-            m = int(self._paths.muscle_of[k])
-            for coordinate, dloc_dc in derivs:
-                ind, scale = self._moving_derivative(coordinate)
-                if ind in self._col:
-                    e = self._pattern_entry[(m, self._col[ind])]
-                    dl[e] += scale * float(c[k] @ (rot[self._paths.body_of[k]] @ dloc_dc))
+        if dloc is not None and len(self._moving_terms[0]):
+            dl += self._moving_point_terms(frame, c, active, dloc)
         return sp.csr_matrix(
-            (-dl[self._csr_order], self._csr_indices, self._csr_indptr),
+            (-dl, self._csr_indices, self._csr_indptr),
             shape=(self.n_muscles, self.n_coordinates),
         )
 
+    def _moving_point_terms(self, frame: Frame, c, active, slopes) -> np.ndarray:
+        """dL/dq entries of the moving points' own motion, ``c_k . R_b dloc/dq`` (zero for
+        inactive points), summed per pattern entry."""
+        j, k, entry, scale, axes, rotation = self._moving_terms
+        dloc = np.einsum("gij,gj->gi", rotation, slopes[j] * axes)  # in the body frame
+        rot = frame.body_rotations[self._paths.body_of[k]]
+        terms = scale * np.einsum("gi,gi->g", c[k], np.einsum("gij,gj->gi", rot, dloc))
+        return np.bincount(entry, terms * active[k], minlength=len(self._pattern_rows))
 
-def _moving_location(p, values: dict[str, float]):
-    """Location in the link frame of a moving point and its partial derivatives."""
-    xyz = np.array(
-        [float(f.value(values[cn])) for f, cn in zip(p.functions, p.coordinates, strict=True)]
-    )
-    derivs: dict[str, np.ndarray] = {}
-    for axis, (f, cn) in enumerate(zip(p.functions, p.coordinates, strict=True)):
-        e = np.zeros(3)
-        e[axis] = float(f.derivative(values[cn]))
-        derivs[cn] = derivs.get(cn, np.zeros(3)) + e
+
+def _moving_location(p, values: list[float]) -> tuple[np.ndarray, np.ndarray]:
+    """Location in the link frame of a moving point, and the slope of each axis' function
+    (in the point's own frame), at the values of its x, y, z coordinates."""
+    xyz = np.array([float(f.value(x)) for f, x in zip(p.functions, values, strict=True)])
+    slopes = np.array([float(f.derivative(x)) for f, x in zip(p.functions, values, strict=True)])
     if p.frame_rotation is not None:
         xyz = p.frame_rotation @ xyz + p.frame_translation_m
-        derivs = {k: p.frame_rotation @ v for k, v in derivs.items()}
-    return xyz, list(derivs.items())
+    return xyz, slopes

@@ -26,7 +26,7 @@ from ..muscles.geometry import MuscleGeometry, MuscleGeometryState
 from ..threads import single_threaded
 from .inverse_dynamics import generalized_forces
 from .loads import Load, check_loads
-from .problem import StaticOptimizationProblem, build_problem
+from .problem import StaticOptimizationProblem, point_columns, problem_structure
 from .reserves import CoordinateReserves, PointActuator
 from .result import StaticOptimizationResult
 from .solver import QPSolution, QPSolver
@@ -91,6 +91,7 @@ class StaticOptimization:
         self._set_actuators(reserves or CoordinateReserves(), tuple(point_actuators))
         self._previous_x: np.ndarray | None = None
         self._data = model.pin_model.createData()
+        self._last_support: tuple[Frame | None, np.ndarray | None] = (None, None)
         self.last_timings_s: dict[str, float] = {}
 
     def _set_actuators(
@@ -124,6 +125,14 @@ class StaticOptimization:
             np.concatenate([b[1] for b in bounds] or [np.zeros(0)]),
         )
         self._reserve_bound = reserves.bounds(model.independent_coordinates)
+        self._structure = problem_structure(
+            self.geometry.moment_arm_pattern,
+            model.n_coordinates,
+            3 * len(point_actuators),
+            self._reserve_bound,
+            self._activation_bounds,
+            self._point_bounds,
+        )
 
     def with_actuators(
         self,
@@ -145,6 +154,7 @@ class StaticOptimization:
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
         state["_data"] = None  # Pinocchio's Data is scratch space: made anew after unpickling
+        state["_last_support"] = (None, None)
         return state
 
     def __setstate__(self, state: dict) -> None:
@@ -162,8 +172,15 @@ class StaticOptimization:
             frame = self.frame(frame)
         if not self.point_actuators:
             return np.zeros((0, 3, self.model.n_coordinates))
-        points = frame.points_in_ground(self._point_body, self._point_location)
-        return frame.point_jacobians(self._point_body, points)
+        return frame.point_jacobians(self._point_body, self._support_points(frame))
+
+    def _support_points(self, frame: Frame) -> np.ndarray:
+        """(n_point_actuators, 3) ground positions of the actuator points, computed once per
+        frame (the Jacobians and the spinal loads both read them)."""
+        if self._last_support[0] is not frame:
+            points = frame.points_in_ground(self._point_body, self._point_location)
+            self._last_support = (frame, points)
+        return self._last_support[1]
 
     def build(
         self, frame: Frame | np.ndarray, loads: Sequence[Load] = ()
@@ -180,16 +197,12 @@ class StaticOptimization:
         t1 = time.perf_counter()
         id_ = generalized_forces(frame, loads, wrench_joints=self.spine.wrench_joints)
         t2 = time.perf_counter()
-        problem = build_problem(
-            geometry.moment_arms,
+        problem = self._structure.problem(
+            geometry.moment_arms.data,
             capacity,
-            id_.forces,
             self._reserve_optimal,
-            self._reserve_bound,
-            point_jac,
-            self._point_max_force_N,
-            self._activation_bounds,
-            self._point_bounds,
+            point_columns(point_jac, self._point_max_force_N),
+            id_.forces,
         )
         self.last_timings_s = {
             "geometry": t1 - t0,
@@ -233,12 +246,13 @@ class StaticOptimization:
         forces = a * capacity
         reserves = x[nm : nm + nc] * self._reserve_optimal
         point_forces = x[nm + nc :].reshape(-1, 3) * self._point_max_force_N.reshape(-1, 1)
-        points = frame.points_in_ground(self._point_body, self._point_location)
+        points = self._support_points(frame)
         spinal = self.spine.loads(
             frame, wrenches, geometry, forces, (self._point_body, points, point_forces), reserves
         )
         arms = geometry.moment_arms
-        actuated = np.bincount(arms.indices, weights=np.abs(arms.data), minlength=nc) > 0
+        actuated = np.zeros(nc, dtype=bool)
+        actuated[arms.indices[np.abs(arms.data) > 0]] = True
         return StaticOptimizationResult(
             muscle_names=self._names[0],
             coordinate_names=self._names[1],
