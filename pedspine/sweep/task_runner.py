@@ -21,6 +21,8 @@ and knob values (``tables/sweep_knobs.csv``):
 
 from __future__ import annotations
 
+import functools
+
 from ..exceptions import SweepSpecError
 from . import cache
 from .records import CaseOutputs, Output
@@ -28,6 +30,14 @@ from .spec import Case, SweepSpec
 from .strength import fascicle_groups, strength_multipliers
 
 GEOMETRY_PREFIX = "alignment_offset_deg."
+
+
+@functools.cache
+def _task(name: str):
+    """A task of the library, parsed once per process."""
+    from ..tasks import load_task
+
+    return load_task(name)
 
 
 def _model(case: Case):
@@ -99,11 +109,10 @@ class TaskCaseRunner:
                 raise SweepSpecError("tasks", str(hint), "a task of `pedspine tasks`")
 
     def __call__(self, case: Case) -> CaseOutputs:
-        from ..tasks import load_task
         from ..tasks.run import run_task
 
         solvers = cache.cached(("task_runner", case.model_key), lambda: _ModelSolvers(_model(case)))
-        task = load_task(case.task)
+        task = _task(case.task)
         capacity = solvers.base.capacity
         capacity.f0_N = solvers.base_f0_N * strength_multipliers(
             case.knob_values("model_strength"), solvers.groups
