@@ -51,8 +51,17 @@ POLGA_ROWS += ["Axial rotation (twisting)", "Upright standing", "Elbows flexed",
 
 
 @pytest.fixture(scope="module")
-def male():
+def adult_male():
     return Model.shipped("adult_male")
+
+
+@pytest.fixture(scope="module", params=[("male", 10), ("female", 10)], ids=["male_10", "female_10"])
+def male(request):
+    """The 10-year-old pediatric models (the issue: every task solves on a 10-year-old model);
+    the fixture keeps its historical name."""
+    from pedspine import load_model
+
+    return load_model(*request.param)
 
 
 @pytest.fixture(scope="module")
@@ -81,8 +90,24 @@ def _reserve_coordinates(warnings) -> set[str]:
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_every_task_solves_on_adult_male(name, records):
+def test_every_task_solves_on_a_10_year_old(name, records):
+    """Solved, with only reserve (or posture) warnings: a 10-year-old is too weak for some of the
+    adults' loads (Polga's 10 kg per hand, Schultz's 8 kg and resisted forces: the paper ran
+    them on 18-year-olds), and check() says where the reserves helped."""
     record = records[name]
+    assert record.status == "solved", (record.model_name, record.warnings)
+    others = [w for w in record.warnings if not w.startswith(("reserve on", "posture:"))]
+    assert others == [], (record.model_name, others)
+
+
+@pytest.fixture(scope="module")
+def adult_records(adult_male):
+    return {name: run_task(adult_male, load_task(name)) for name in NAMES}
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_every_task_solves_on_adult_male_with_the_reserves_explained(name, adult_records):
+    record = adult_records[name]
     assert record.status == "solved", record.warnings
     reserves = _reserve_coordinates(record.warnings)
     assert reserves <= EXPECTED_RESERVES.get(name, set()), record.warnings
@@ -166,8 +191,8 @@ def test_backpack_compresses_the_lumbar_discs_more_than_standing(records):
         assert all(b > a for a, b in zip(base, compression(f"ldc_backpack_{kg}kg"), strict=True))
 
 
-def test_record_is_tidy(records):
-    df = records["idp_schultz_02_flexion_force"].to_dataframe()
+def test_record_is_tidy(adult_records):
+    df = adult_records["idp_schultz_02_flexion_force"].to_dataframe()
     assert list(df.columns) == ["model", "task", "study", "status", "kind", "name", "quantity",
                                 "value", "unit"]  # fmt: skip
     spinal = df[df.kind == "spinal_load"]
@@ -191,7 +216,8 @@ def test_resisting_a_forward_push_on_the_back_works_the_extensors(records):
 
 
 @pytest.mark.parametrize("name", list(task_point_specs()))
-def test_task_point_table_is_its_recipe_on_adult_male(name, male):
+def test_task_point_table_is_its_recipe_on_adult_male(name, adult_male):
+    male = adult_male
     spec = task_point_specs()[name]
     body, point = task_point(male, name)
     assert body == spec.body
