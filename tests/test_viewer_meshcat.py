@@ -126,7 +126,7 @@ def test_a_task_on_a_pediatric_model_is_drawn_with_its_solution(tmp_path, capsys
     """--sex/--age load the pediatric model, --task runs the task on it and colours by the
     solution's activations."""
     out = tmp_path / "task.html"
-    args = ["view", "--sex", "female", "--age", "10", "--task", "standing_relaxed"]
+    args = ["view", "--sex", "female", "--age", "10", "--task", "standing_relaxed", "--solve"]
     assert main([*args, "--html", str(out)]) == 0, capsys.readouterr().err
     page = out.read_text()
     assert "female_10" in page and "muscle activation" in page

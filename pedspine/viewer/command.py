@@ -44,8 +44,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--solve",
         action="store_true",
-        help="solve relaxed standing on heel and "
-        "toe point actuators and colour muscles by activation",
+        help="solve relaxed standing on heel and toe point actuators and colour muscles by "
+        "activation (with --task: the task's own solution is shown)",
     )
     p.add_argument(
         "--html", help="write a self-contained static page here instead of opening the live viewer"
@@ -133,8 +133,6 @@ def run(args: argparse.Namespace) -> int:
     from . import meshcat_view
 
     meshcat_view.meshcat_modules()  # the install hint before any work
-    if args.task and args.solve:
-        raise InvalidValueError("--solve", True, "no --solve with --task (the task solves)")
     model = load(args)
     q = model.pose(parse_pose(args.pose))
     result = None
