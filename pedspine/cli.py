@@ -253,10 +253,8 @@ def _validate(args: argparse.Namespace) -> int:
         return 130
     finally:
         signal.signal(signal.SIGTERM, previous)
-    print(
-        f"computed {len(run.computed)} models, reused {len(run.reused)}: "
-        f"{', '.join(run.computed) or '-'} | reused: {', '.join(run.reused) or '-'}"
-    )
+    print(f"computed {len(run.computed)} models: {', '.join(run.computed) or '-'}")
+    print(f"reused {len(run.reused)} finished models: {', '.join(run.reused) or '-'}")
     print(f"{run.failures} failed tasks; tables in {run.out_dir / 'tables'}; report {run.report}")
     print(f"total time {run.elapsed_s:.1f} s")
     return 0

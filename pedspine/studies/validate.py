@@ -24,7 +24,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..exceptions import OutputPathError
+from ..exceptions import InvalidValueError, OutputPathError
 from . import STUDIES
 from .records import TaskError, record_rows
 
@@ -226,6 +226,10 @@ def validate(
 
     ``jobs`` replaces the plan of ``cases`` (e.g. a task-file path among the tasks);
     ``workers`` processes (default one per core)."""
+    if workers is not None and (
+        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
+    ):
+        raise InvalidValueError("workers", workers, "None (one per core) or an integer >= 1")
     t0 = time.perf_counter()
     out = _out_dir(out_dir)
     jobs = list(jobs) if jobs is not None else plan(cases)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+from pathlib import Path
 
 from ..exceptions import InvalidValueError
 from .executors import EXECUTORS
@@ -96,7 +97,7 @@ def run_from_args(args: argparse.Namespace) -> int:
     counts = table.drop_duplicates("case_id")["status"].value_counts().to_dict()
     summary = ", ".join(f"{n} {status}" for status, n in sorted(counts.items()))
     print(
-        f"{spec.n_cases} cases ({summary}); results in {args.out}/{CHUNKS}/ "
+        f"{spec.n_cases} cases ({summary}); results in {Path(args.out) / CHUNKS}/ "
         "(pandas.read_parquet, or pedspine.sweep.read_results)"
     )
     return 0

@@ -323,6 +323,8 @@ def read_toml(path: Path) -> dict:
         with path.open("rb") as fh:
             return tomllib.load(fh)
     except OSError as exc:
-        raise SweepSpecError(str(path), f"cannot be read ({exc.strerror})", "a TOML file") from exc
+        raise SweepSpecError(
+            "spec file", f"{str(path)!r} cannot be read ({exc.strerror})", "a readable TOML file"
+        ) from exc
     except tomllib.TOMLDecodeError as exc:
         raise SweepSpecError(str(path), f"is not valid TOML ({exc})", "a TOML file") from exc
