@@ -123,7 +123,7 @@ def test_the_report_is_regenerated_and_holds_every_figure_and_table_it_names(
     assert ldc_rows.empty == ("11" not in models)
     # a second run reuses every finished model
     assert main(["validate", "--models", models, "--out", str(out), "--no-progress"]) == 0
-    assert "computed 0 models, reused 2" in capsys.readouterr().out
+    assert "reused 2 finished models" in capsys.readouterr().out
 
 
 def test_readme_main_job_is_validate_on_the_shipped_files_alone():
