@@ -127,10 +127,12 @@ FACTOR = {
 }
 #: Table A5 levels with a CSA, per group
 CSA_LEVELS = {"ES": (3, 4, 5), "MF": (3, 4, 5), "PM": (3, 4, 5), "QL": (3, 4)}
-#: groups whose area at Lk counts the fascicles attached to vertebra Lk as their most superior
-#: spinal body, not those crossing Lk's plane (tables/SOURCES.md: the base model's ES crossing
-#: the L3-L5 planes is 3-25 times Table A5's, attached there 0.65-1.5 times)
-CSA_BY_ATTACHMENT = ("ES",)
+#: groups whose area at Lk counts the fascicles whose muscle fibres cross Lk's plane (the
+#: optimal fibre length measured along the path from its cranial end; the tendon caudal), not
+#: the whole path (tables/SOURCES.md: the base model's ES crossing the L3-L5 planes with its
+#: whole path is 3-25 times Table A5's, with its fibres 1.5-1.9 times; PM's whole paths can
+#: only grow caudally, its fibres follow Table A5's fall from L4 to L5)
+CSA_BY_FIBRES = ("ES", "MF", "PM")
 #: spinal bodies, inferior to superior, and their level labels
 SPINE = (
     ("sacrum", "S1"),
@@ -186,10 +188,24 @@ def levels(bodies: set[str]) -> tuple[str, str]:
     return (found[0], found[-1]) if found else ("", "")
 
 
-def crossed_levels(model_name: str) -> dict[str, tuple[int, ...]]:
-    """Muscle -> lumbar levels k whose transverse plane its path crosses at the neutral pose:
-    the horizontal plane (ground y up) through the mid-point of vertebra Lk's two joint centres
-    (the origins of ``lumbar{k}`` and ``lumbar{k-1}``)."""
+def fibre_part(points, fibre_length_m: float):
+    """The part of a path (points in ground, either end first) from its cranial end to
+    ``fibre_length_m`` along it: where the fibres are, the tendon taken at the caudal end."""
+    import numpy as np
+
+    pts = points if points[0, UP] >= points[-1, UP] else points[::-1]
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+    n = int(np.searchsorted(s, fibre_length_m))
+    if n >= len(pts):
+        return pts
+    a = (fibre_length_m - s[n - 1]) / (s[n] - s[n - 1])
+    return np.vstack([pts[:n], pts[n - 1] + a * (pts[n] - pts[n - 1])])
+
+
+def crossed_levels(model_name: str) -> dict[str, tuple[tuple[int, ...], tuple[int, ...]]]:
+    """Muscle -> (lumbar levels k whose transverse plane its path crosses at the neutral pose,
+    those its fibres cross): the horizontal plane (ground y up) through the mid-point of
+    vertebra Lk's two joint centres (the origins of ``lumbar{k}`` and ``lumbar{k-1}``)."""
     import pinocchio as pin
 
     from pedspine.model import Model
@@ -204,8 +220,12 @@ def crossed_levels(model_name: str) -> dict[str, tuple[int, ...]]:
     height = {k: (x[f"lumbar{k}"][UP, 3] + x[f"lumbar{k - 1}"][UP, 3]) / 2 for k in (3, 4, 5)}
     out = {}
     for m in model.sidecar.muscles:
-        y = path_points_in_ground(model, data, m, values)[:, UP]
-        out[m.name] = tuple(k for k, h in height.items() if y.min() < h < y.max())
+        points = path_points_in_ground(model, data, m, values)
+        y, f = points[:, UP], fibre_part(points, m.optimal_fiber_length_m)[:, UP]
+        out[m.name] = (
+            tuple(k for k, h in height.items() if y.min() < h < y.max()),
+            tuple(k for k, h in height.items() if f.min() < h < f.max()),
+        )
     return out
 
 
@@ -223,11 +243,11 @@ def taxonomy_rows() -> list[dict[str, str]]:
         bodies = {p.link for p in m.path}
         check_bodies(m.name, group, bodies)
         low, high = levels(bodies)
+        which = 1 if group in CSA_BY_FIBRES else 0
         csa, csa_female = (
-            [k for k in crossings[n][m.name] if k in CSA_LEVELS.get(group, ())] for n in MODELS
+            [k for k in crossings[n][m.name][which] if k in CSA_LEVELS.get(group, ())]
+            for n in MODELS
         )
-        if group in CSA_BY_ATTACHMENT:
-            csa = csa_female = [k for k in CSA_LEVELS[group] if high == f"L{k}"]
         if csa != csa_female:
             raise SystemExit(f"error: {m.name} crosses {csa} (male) but {csa_female} (female)")
         factor = FACTOR.get(f"{group}:{subgroup}", FACTOR.get(group))

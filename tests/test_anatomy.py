@@ -126,8 +126,8 @@ def test_csa_levels_follow_from_the_attachments():
     """A fascicle attached below vertebra Lk (a lower vertebra, sacrum, pelvis or femur) and to a
     vertebra above it crosses Lk's transverse plane; one attached only above (or only below) Lk
     does not (one attached at Lk itself may or may not: the plane is at mid-height).
-    Only ES, MF, PM, QL have CSA levels, QL not at L5 (Table A5); ES counts at Lk the fascicles
-    whose most superior spinal attachment is Lk (tables/SOURCES.md)."""
+    Only ES, MF, PM, QL have CSA levels, QL not at L5 (Table A5). ES, MF and PM count where
+    their fibres cross (tables/SOURCES.md): a part of the path, so never where it does not."""
     order = ["femur", "pelvis", "S1", "L5", "L4", "L3", "L2", "L1"] + [
         f"T{k}" for k in range(12, 0, -1)
     ]
@@ -147,17 +147,13 @@ def test_csa_levels_follow_from_the_attachments():
             elif link in ("femur", "pelvis") or p["link"] in body_level:
                 spinal.add(link if link in ("femur", "pelvis") else body_level[p["link"]])
         idx = [order.index(s) for s in spinal if s in order]
-        if r["group"] == "ES":  # by attachment: the most superior spinal body is Lk
-            want = [f"L{k}" for k in (3, 4, 5) if r["level_superior"] == f"L{k}"]
-            assert csa == want, r["muscle"]
-            assert r["strength_rule"] == ("csa_A5" if csa else "factor:ES")
-            continue
+        fibres = r["group"] in ("ES", "MF", "PM")  # by the fibres: part of the path's crossings
         for k in (3, 4, 5):
             if r["group"] == "QL" and k == 5:
                 assert "L5" not in csa
                 continue
             i = order.index(f"L{k}")
-            if min(idx) < i < max(idx):
+            if min(idx) < i < max(idx) and not fibres:
                 assert f"L{k}" in csa, (r["muscle"], k)
             if min(idx) > i or max(idx) < i:
                 assert f"L{k}" not in csa, (r["muscle"], k)

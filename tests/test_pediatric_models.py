@@ -41,7 +41,7 @@ from functools import cache
 import numpy as np
 import pytest
 from conftest import REPO, requires_opensim
-from test_strength import area_at, isotonic_rms
+from test_strength import area_at
 
 from pedspine import Model
 from pedspine import paper_tables as pt
@@ -64,12 +64,7 @@ PELVIS_TOL_DEG = 0.5  # PT, PI, SS against Table A4
 SAGITTAL_TILT_TOL_DEG = 1e-6
 #: Table 1 prints lordosis and kyphosis to 0.1 deg: within half its last digit
 TABLE1_ROUNDING_DEG = 0.05
-CSA_REL_TOL = 0.01  # ES, MF, QL (and rising PM) areas against Table A5
-#: PM where Table A5 falls from L4 to L5: no PM forces can follow (see the PM test); the RMS
-#: error may exceed the best rising fit's by this much, and no level may be further off than
-#: PM_MAX_REL_ERROR (pedspine.models.strength documents "up to 8.9% off")
-PM_RMS_SLACK = 0.005
-PM_MAX_REL_ERROR = 0.09
+CSA_REL_TOL = 0.01  # ES, MF, PM, QL areas against Table A5
 FACTOR_REL_TOL = 1e-9  # force ratios to the adult base model (forces are stored in full)
 MMS_N_PER_CM2 = 100.0  # maximal muscle stress of the paper (§2.2.2): area = force / MMS
 
@@ -416,46 +411,20 @@ def test_lordosis_and_kyphosis_are_table1(name):
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_es_mf_ql_areas_are_table_a5(name):
+def test_es_mf_pm_ql_areas_are_table_a5(name):
     """One side's area of a group at L3/L4/L5: the sidecar forces / 100 N/cm² summed over the
     group's fascicles whose taxonomy ``csa_levels`` include the level."""
     sex, age = sex_age(name)
     forces = measured(name).forces_N
     csa = pt.muscle_csa_cm2(sex, age)
     bad = []
-    for group in ("ES", "MF", "QL"):
+    for group in ("ES", "MF", "PM", "QL"):
         for level, want in csa[group].items():
             for s in SIDES:
                 got = area_at(forces, group, s, level, MMS_N_PER_CM2)
                 if rel_err(got, want) >= CSA_REL_TOL:
                     bad.append(f"{group} {level} {s}: {got:.3f} cm² vs {want}")
     assert not bad, f"{name}: areas off Table A5: " + "; ".join(bad)
-
-
-@pytest.mark.parametrize("name", NAMES)
-def test_pm_areas_are_table_a5_or_its_best_rising_fit(name):
-    """Every PM fascicle crossing L3 also crosses L4 and L5, and every one crossing L4 crosses
-    L5 (taxonomy), so PM's areas can only rise caudally. Where Table A5's PM rises (age 6), each
-    level is within 1%; where it falls from L4 to L5, the areas rise, their RMS relative error is
-    that of the best rising fit (weighted isotonic regression, computed here) to within
-    ``PM_RMS_SLACK``, and no level is more than ``PM_MAX_REL_ERROR`` off: the limitation
-    pedspine.models.strength documents."""
-    sex, age = sex_age(name)
-    forces = measured(name).forces_N
-    levels = ("L3", "L4", "L5")
-    want = [pt.muscle_csa_cm2(sex, age)["PM"][lv] for lv in levels]
-    for s in SIDES:
-        got = [area_at(forces, "PM", s, lv, MMS_N_PER_CM2) for lv in levels]
-        errors = [rel_err(g, w) for g, w in zip(got, want, strict=True)]
-        where = f"{name}: PM {s} areas {[round(g, 3) for g in got]} cm² vs Table A5 {want}"
-        if want[0] <= want[1] <= want[2]:
-            assert max(errors) < CSA_REL_TOL, where
-            continue
-        assert got[0] <= got[1] <= got[2], f"{where}: not rising caudally"
-        rms = math.sqrt(np.mean(np.square([g / w - 1 for g, w in zip(got, want, strict=True)])))
-        best = isotonic_rms(want)
-        assert best - 1e-9 <= rms <= best + PM_RMS_SLACK, f"{where}: RMS {rms:.4f}, best {best:.4f}"
-        assert max(errors) < PM_MAX_REL_ERROR, f"{where}: worst level {max(errors):.3%}"
 
 
 def printed_factor(name: str, fascicle: str, factors: dict[str, float]) -> float:

@@ -7,8 +7,6 @@ and the taxonomy, not with the module's own area functions.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
@@ -50,22 +48,6 @@ def is_pm_chain(forces):
     return True
 
 
-def isotonic_rms(targets):
-    """Smallest RMS relative error of areas that rise from L3 to L5 (weighted pool-adjacent-
-    violators, weights 1/target²): the best any non-negative PM forces can do."""
-    blocks = [[t, 1.0 / t**2, 1] for t in targets]  # value, weight, count
-    i = 0
-    while i < len(blocks) - 1:
-        if blocks[i][0] > blocks[i + 1][0]:
-            (v1, w1, c1), (v2, w2, c2) = blocks[i], blocks.pop(i + 1)
-            blocks[i] = [(v1 * w1 + v2 * w2) / (w1 + w2), w1 + w2, c1 + c2]
-            i = max(i - 1, 0)
-        else:
-            i += 1
-    fitted = [v for v, _, c in blocks for _ in range(c)]
-    return math.sqrt(np.mean([(f / t - 1) ** 2 for f, t in zip(fitted, targets, strict=True)]))
-
-
 def printed_factor(group, factors, rule):
     """The Table A5 factor of a non-fitted fascicle, from its group (rule only for other trunk)."""
     if group in LIMB_NECK:
@@ -83,42 +65,26 @@ def printed_factor(group, factors, rule):
 
 
 @pytest.mark.parametrize("sex", SEXES)
-@pytest.mark.parametrize("age", AGES)
-def test_es_mf_ql_areas_equal_table_a5(male, sex, age):
+@pytest.mark.parametrize("age", pt.AGES_YEARS)
+def test_es_mf_pm_ql_areas_equal_table_a5(male, sex, age):
+    """Every row of Table A5: the four groups' areas at L3-L5 (QL: L3, L4), per side, recomputed
+    from the returned forces and the taxonomy's CSA levels, within 1%."""
     forces = st.max_forces_N(male, sex, age)
     csa = pt.muscle_csa_cm2(sex, age)
-    for group in ("ES", "MF", "QL"):
+    for group in ("ES", "MF", "PM", "QL"):
         for level, target in csa[group].items():
             for side in ("r", "l"):
                 got = area_at(forces, group, side, level)
-                assert got == pytest.approx(target, rel=0.01), (group, level, side)
+                assert got == pytest.approx(target, rel=0.01), (sex, age, group, level, side)
 
 
-@pytest.mark.parametrize("sex", SEXES)
-@pytest.mark.parametrize("age", pt.AGES_YEARS)
-def test_pm_areas_equal_table_a5_where_reachable(male, sex, age):
-    """PM's fascicles form a chain (L3 within L4 within L5), so its areas cannot fall from L4 to
-    L5; where Table A5's do, the fit must be the best possible (isotonic) and no better."""
-    assert is_pm_chain(male)
-    forces = st.max_forces_N(male, sex, age)
-    targets = [pt.muscle_csa_cm2(sex, age)["PM"][lv] for lv in ("L3", "L4", "L5")]
-    for side in ("r", "l"):
-        got = [area_at(forces, "PM", side, lv) for lv in ("L3", "L4", "L5")]
-        assert got[0] <= got[1] <= got[2]
-        rms = math.sqrt(np.mean([(g / t - 1) ** 2 for g, t in zip(got, targets, strict=True)]))
-        best = isotonic_rms(targets)
-        if best == 0.0:
-            assert got == pytest.approx(targets, rel=0.01)
-        else:
-            assert best - 1e-9 <= rms <= best + 0.005, (rms, best)
-
-
-def test_pm_is_unreachable_where_table_a5_falls_caudally():
-    rows = [(s, a) for s in SEXES for a in pt.AGES_YEARS]
-    falling = [r for r in rows if (c := pt.muscle_csa_cm2(*r)["PM"])["L5"] < c["L4"]]
-    assert sorted(falling) == sorted(
-        r for r in rows if r[1] != 6
-    )  # documented in the module docstring
+def test_pm_falls_from_l4_to_l5_where_table_a5_does(male):
+    """PM's fibres (not its whole paths, which all reach the femur) define its levels, so its
+    area can fall caudally as Table A5's does in 24 of 26 rows."""
+    assert not is_pm_chain(male)
+    forces = st.max_forces_N(male, "male", 18)
+    got = [area_at(forces, "PM", "r", lv) for lv in ("L3", "L4", "L5")]
+    assert got[1] > got[2], got
 
 
 def test_report_areas_match_forces(male):

@@ -6,16 +6,17 @@ Areas and forces
     models come from; the base models' forces are read as areas at 100 N/cm². A group's area at
     level L3, L4 or L5 is the sum of the areas of its fascicles whose ``csa_levels``
     (``tables/muscle_taxonomy.csv``) include that level, **per side**: Table A5's areas are one
-    side's. ``csa_levels`` are, for MF, PM and QL, the horizontal mid-vertebra planes the path
-    crosses at the neutral pose; for ES, the vertebra the fascicle attaches to as its most
-    superior spinal body. Evidence: the adult male base model's right-side areas are MF
-    6.8/9.0/12.1 cm², PM 11.1/14.6/18.8 cm² and QL 7.2/8.1 cm² at L3/L4(/L5), against Table
-    A5's 18-year-old boy MF 6.35/8.74/10.57 (factor 0.92), PM 12.05/17.72/15.41 (factor 1.06),
-    QL 6.63/8.54 (factor 1.31): per side the ratios are 0.8-1.2, bilateral 0.4-0.6, far from
-    the printed factors. The base model's ES crossing those planes is 55.8/81.6/85.0 cm² per
-    side against 18.88/18.13/3.33 (factor 1.01), 3 to 25 times the paper's (its long
-    iliocostalis and longissimus fascicles cross all three planes, largely as tendon); ES
-    attached at L3/L4/L5 is 12.8/26.9/5.1 cm², 0.65-1.5 times the paper's: the ES rule.
+    side's. ``csa_levels`` count a fascicle at Lk where it crosses the horizontal plane through
+    the mid-point of vertebra Lk's two joint centres at the neutral pose: for ES, MF and PM its
+    **muscle fibres** (its optimal fibre length measured along the path from its cranial end,
+    the tendon taken at the caudal end), for QL its whole path. Evidence (adult male, right
+    side, against the 18-year-old boy's Table A5 and its factor): fibres give MF 5.95/8.99/10.45
+    cm² against 6.35/8.74/10.57 (factor 0.92) and PM 11.10/14.62/14.00 against 12.05/17.72/15.41
+    (factor 1.06; PM's whole paths all reach the femur, so by whole paths its area could only
+    rise caudally, while Table A5's falls from L4 to L5 in 24 of 26 rows); QL's whole paths
+    7.22/8.07 against 6.63/8.54 (1.31); ES's fibres 31.1/35.2/5.1 against 18.88/18.13/3.33
+    (1.01), its whole paths 55.8/81.6/85.0, 3-25 times. Per side, not bilateral: bilateral the
+    MF, PM, QL ratios would be 0.4-0.6, far from the printed factors.
 
 Scaling rule (:func:`max_forces_N`)
     * ES, MF, PM, QL fascicles with CSA levels, per group and side: the fascicles are pooled
@@ -27,13 +28,10 @@ Scaling rule (:func:`max_forces_N`)
       single fascicles too). A class keeps the group factor unless Table A5 asks otherwise.
       Bruno et al. (2015), where the paper says its CSA scaling is described, is not available
       to us; this rule is ours.
-    * Reachability: ES, MF and QL reach Table A5 exactly at every age. PM cannot: every PM
-      fascicle crossing L3 crosses L4 and every one crossing L4 crosses L5, so its areas rise
-      caudally, while Table A5's PM falls from L4 to L5 in 24 of its 26 rows (all but age 6);
-      the fit gives the best rising areas (L4 and L5 pooled), up to 8.9% off
-      (:func:`strength_report` shows it). ES's levels hold disjoint fascicles (by attachment),
-      so its fit is one factor per level; the scaled ES totals follow Table A5's ES factor
-      (adult male at 18: 0.96 of the base ES force, factor 1.01; at 10: 0.52, factor 0.59).
+    * Reachability: ES, MF, PM and QL reach Table A5 exactly (1e-13) in all 26 rows. At 18 the
+      fitted factors are near the group's Table A5 factor for MF (0.97-1.07, factor 0.92), PM
+      (1.09-1.21, 1.06) and QL (0.92-1.06, 1.31); ES's (0.52-0.65, 1.01) reflect the base
+      model's ES being 1.5-1.9 times Table A5's at these planes.
     * ``csa_mode="relative"`` (an alternative to the printed areas): the targets are the base
       model's own areas x the group factor at 18 x Table A5(age) / Table A5(18), level by level,
       i.e. Table A5's growth profile on the base model's anatomy; every group, PM included,
