@@ -26,7 +26,9 @@ CHOICES = (
     "Alignment: the sacral endplate is defined by two markers at the sacral slope (no bone "
     "geometry); legs, arms and head keep their ground orientation in the neutral pose.",
     "Muscle fibre and tendon slack lengths follow the path length ratio at the neutral pose; "
-    "maximum forces follow Table A5 (`pedspine.models.strength`).",
+    "maximum forces follow Table A5 (`pedspine.models.strength`): areas per side at 100 N/cm², "
+    "ES, MF and PM counted where their muscle fibres cross a level's mid-vertebra plane, QL where "
+    "its path does; all four meet Table A5 at L3-L5 exactly, every other group takes its factor.",
 )
 
 
