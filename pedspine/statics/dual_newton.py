@@ -36,6 +36,9 @@ from .problem import StaticOptimizationProblem
 EPS_REL = 1e-8
 MAX_ITER = 50
 REFINE_STEPS = 3
+#: refine no further once |A x - b|_inf <= REFINE_FLOOR_REL * (1 + |b|_inf) (about 50 units of
+#: rounding of |b|: what refinement reaches anyway; Newton's last step often lands there)
+REFINE_FLOOR_REL = 1e-14
 MIN_STEP = 1e-10
 #: rebuild A_F A_F' from scratch when more columns than this share change between iterations
 REBUILD_SHARE = 0.5
@@ -49,7 +52,12 @@ def _state(y0, v, lo, hi, t: float):
 
 
 def exact_step(
-    y0: np.ndarray, v: np.ndarray, lo: np.ndarray, hi: np.ndarray, target: float
+    y0: np.ndarray,
+    v: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    target: float,
+    at_zero: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> float:
     """The step t > 0 that maximises the dual along a direction: the root of
     ``g(t) = sum_j 2 v_j clip(y0_j + t v_j, lo_j, hi_j) = target``.
@@ -58,10 +66,14 @@ def exact_step(
     variables free at t), so the root is found by walking the sorted breakpoints. The root
     is bracketed first, in (0, 1] (Newton's full step) or in (4^(k-1), 4^k], and only the
     variables whose status differs at the bracket's ends (the few with a breakpoint inside)
-    are walked; the others add a constant slope.
+    are walked; the others add a constant slope. ``at_zero``: ``clip(y0, lo, hi)`` and its
+    free set when the caller has them (the same numbers as computing them here).
     """
     left, right = 0.0, 1.0
-    g_left, free_left, low_left = _state(y0, v, lo, hi, left)
+    if at_zero is None:
+        g_left, free_left, low_left = _state(y0, v, lo, hi, left)
+    else:
+        g_left, free_left, low_left = 2.0 * float(v @ at_zero[0]), at_zero[1], y0 <= lo
     g_right, free_right, low_right = _state(y0, v, lo, hi, right)
     if g_right < target:
         last = _last_breakpoint(y0, v, lo, hi)
@@ -172,9 +184,11 @@ class FreeSetGram:
         if len(dense):
             rows = self.at[dense]
             self.matrix += rows.T @ (rows * sign[:, None])
-        for i, enters in zip(changed[single].tolist(), entering[single].tolist(), strict=True):
-            r, half = self.single_row[i], self.single_half_square[i]
-            self.matrix[r, r] += half if enters else -half
+        if single.any():
+            ones = changed[single]
+            m = self.matrix.shape[0]
+            half = np.where(entering[single], 1.0, -1.0) * self.single_half_square[ones]
+            self.matrix.flat[:: m + 1] += np.bincount(self.single_row[ones], half, m)
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         """``(A_F A_F' / 2)^-1 rhs``; LinAlgError when the matrix is not positive definite
@@ -196,7 +210,11 @@ class FreeSetGram:
 def _refine(gram: FreeSetGram, b, x, r, lo, hi):
     """Iterative refinement on the free variables with the active set fixed: x_F += A_F' d / 2
     with (A_F A_F' / 2) d = r. Newton's iterates are x(lam) recomputed from multipliers whose
-    rounding floors the residual near 1e-9 of |b|; refining x itself removes that floor."""
+    rounding floors the residual near 1e-9 of |b|; refining x itself removes that floor (and
+    stops at :data:`REFINE_FLOOR_REL`)."""
+    floor = REFINE_FLOOR_REL * (1.0 + np.abs(b).max(initial=0.0))
+    if np.abs(r).max(initial=0.0) <= floor:
+        return x, r
     free = gram.free
     lo_f, hi_f = lo[free], hi[free]
     for _ in range(REFINE_STEPS):
@@ -207,6 +225,8 @@ def _refine(gram: FreeSetGram, b, x, r, lo, hi):
         if np.abs(r_new).max() >= np.abs(r).max():
             break
         x, r = x_new, r_new
+        if np.abs(r).max() <= floor:
+            break
     return x, r
 
 
@@ -238,14 +258,6 @@ def _start(
     return gram.solve(b), gram
 
 
-def single_entries(problem: StaticOptimizationProblem) -> tuple[np.ndarray, ...]:
-    """Variables with one nonzero in A: (mask, its row, half its square), each (n,)."""
-    a = problem.A
-    single = np.diff(a.indptr) == 1
-    first = np.minimum(a.indptr[:-1], max(len(a.data) - 1, 0))
-    return single, a.indices[first], 0.5 * a.data[first] ** 2
-
-
 def _box(y: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``clip(y, lo, hi)`` and the free set (strictly inside the bounds)."""
     x = np.minimum(np.maximum(y, lo), hi)
@@ -266,7 +278,7 @@ def solve_dual_newton(
     at = problem.dense_transpose()
     b, lo, hi = problem.b, problem.lower, problem.upper
     tol = eps_rel * (1.0 + np.abs(b).max(initial=0.0))
-    lam, gram = _start(at, b, lo, hi, warm_start, single_entries(problem))
+    lam, gram = _start(at, b, lo, hi, warm_start, problem.single_entries())
     y = 0.5 * (at @ lam)  # the unclipped minimiser of the Lagrangian
     x, free = _box(y, lo, hi)
     r = b - x @ at
@@ -281,7 +293,7 @@ def solve_dual_newton(
             break
         step = gram.solve(r)
         v = 0.5 * (at @ step)
-        t = exact_step(y, v, lo, hi, step @ b)
+        t = exact_step(y, v, lo, hi, step @ b, (x, free))
         if not t > MIN_STEP:
             status = "stalled"
             break

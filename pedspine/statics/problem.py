@@ -14,7 +14,7 @@ inverse dynamics requires.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
@@ -25,7 +25,11 @@ UNBOUNDED = 1e12
 
 @dataclass(frozen=True)
 class StaticOptimizationProblem:
-    """min x'x  s.t.  A x = b,  lower <= x <= upper  (A sparse)."""
+    """min x'x  s.t.  A x = b,  lower <= x <= upper  (A sparse).
+
+    ``structure``, when the problem was filled in on a :class:`ProblemStructure`, lends its
+    per-solver constants (where A's entries go in ``A'``, the one-entry columns) to the
+    solvers; None for a problem assembled otherwise."""
 
     A: sp.csc_matrix
     b: np.ndarray
@@ -34,6 +38,7 @@ class StaticOptimizationProblem:
     n_muscles: int
     n_reserves: int
     n_point_components: int
+    structure: ProblemStructure | None = field(default=None, repr=False, compare=False)
 
     @property
     def n_variables(self) -> int:
@@ -41,9 +46,22 @@ class StaticOptimizationProblem:
 
     def dense_transpose(self) -> np.ndarray:
         """(n_variables, n_coordinates) C-contiguous dense ``A'`` (one row per variable), read
-        straight from A's CSC arrays (the CSR arrays of ``A'``)."""
+        straight from A's CSC arrays (the CSR arrays of ``A'``): one scatter of A's data on
+        the structure's positions when there is one (the same numbers)."""
         a = self.A
+        if self.structure is not None:
+            out = np.zeros(a.shape[0] * a.shape[1])
+            out[self.structure.transpose_position] = a.data
+            return out.reshape(a.shape[1], a.shape[0])
         return sp.csr_matrix((a.data, a.indices, a.indptr), shape=a.shape[::-1]).toarray()
+
+    def single_entries(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Variables with one nonzero in A: (mask, its row, half its square), each (n,)."""
+        if self.structure is not None:
+            single, row, first = self.structure.single_entry
+        else:
+            single, row, first = single_entry_pattern(self.A.indices, self.A.indptr)
+        return single, row, 0.5 * self.A.data[first] ** 2
 
     def residual(self, x: np.ndarray) -> np.ndarray:
         return self.A @ x - self.b
@@ -63,6 +81,10 @@ class ProblemStructure:
         entry_muscle: (nnz of the moment arms,) muscle of each muscle-column entry.
         lower, upper: bounds of x.
         shape: (n_coordinates, n_variables).
+        transpose_position: (nnz,) flat position of each entry of A in the C-ordered dense
+            ``A'`` (n_variables, n_coordinates).
+        single_entry: the columns with one entry (mask), that entry's row and its position in
+            A's data, each (n_variables,) (see :func:`single_entry_pattern`).
     """
 
     indices: np.ndarray
@@ -74,6 +96,14 @@ class ProblemStructure:
     n_muscles: int
     n_reserves: int
     n_point_components: int
+    transpose_position: np.ndarray = field(init=False, repr=False, compare=False)
+    single_entry: tuple[np.ndarray, ...] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        n_c, n = self.shape
+        column = np.repeat(np.arange(n), np.diff(self.indptr))
+        object.__setattr__(self, "transpose_position", column * n_c + self.indices)
+        object.__setattr__(self, "single_entry", single_entry_pattern(self.indices, self.indptr))
 
     def columns(
         self,
@@ -108,7 +138,16 @@ class ProblemStructure:
             self.n_muscles,
             self.n_reserves,
             self.n_point_components,
+            self,
         )
+
+
+def single_entry_pattern(indices: np.ndarray, indptr: np.ndarray) -> tuple[np.ndarray, ...]:
+    """CSC columns with one entry: (mask, the entry's row, its position in the data), each
+    (n_columns,); row and position are those of the next entry where the mask is False."""
+    single = np.diff(indptr) == 1
+    first = np.minimum(indptr[:-1], max(int(indptr[-1]) - 1, 0))
+    return single, indices[first], first
 
 
 def _columns(
