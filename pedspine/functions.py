@@ -144,6 +144,11 @@ class _Knots(Function):
     _b: np.ndarray = field(init=False, repr=False, compare=False)
     _c: np.ndarray = field(init=False, repr=False, compare=False)
     _d: np.ndarray = field(init=False, repr=False, compare=False)
+    #: b, c, d as lists of Python floats: a scalar evaluation's arithmetic on floats is the
+    #: same IEEE arithmetic as on numpy scalars (the same numbers), without their overhead
+    _bcd: tuple[list[float], list[float], list[float]] = field(
+        init=False, repr=False, compare=False
+    )
 
     def __post_init__(self) -> None:
         x = np.asarray(self.x, dtype=float)
@@ -160,6 +165,7 @@ class _Knots(Function):
         object.__setattr__(self, "_b", b)
         object.__setattr__(self, "_c", c)
         object.__setattr__(self, "_d", d)
+        object.__setattr__(self, "_bcd", (b.tolist(), c.tolist(), d.tolist()))
 
     def _coefficients(self, x: np.ndarray, y: np.ndarray):
         raise NotImplementedError
@@ -170,13 +176,14 @@ class _Knots(Function):
 
     def _scalar(self, x: float, derivative: bool) -> float:
         xs = self.x
+        bs, cs, ds = self._bcd
         if x < xs[0]:
-            return float(self._b[0]) if derivative else self.y[0] + (x - xs[0]) * self._b[0]
+            return bs[0] if derivative else float(self.y[0] + (x - xs[0]) * bs[0])
         if x > xs[-1]:
-            return float(self._b[-1]) if derivative else self.y[-1] + (x - xs[-1]) * self._b[-1]
+            return bs[-1] if derivative else float(self.y[-1] + (x - xs[-1]) * bs[-1])
         i = min(max(bisect.bisect_right(xs, x) - 1, 0), len(xs) - 2)
         dx = x - xs[i]
-        b, c, d = self._b[i], self._c[i], self._d[i]
+        b, c, d = bs[i], cs[i], ds[i]
         if derivative:
             return float(b + dx * (2.0 * c + 3.0 * dx * d))
         return float(self.y[i] + dx * (b + dx * (c + dx * d)))
