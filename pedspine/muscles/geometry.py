@@ -287,10 +287,11 @@ class MuscleGeometry:
         """Path lengths and ``c = u_in - u_out`` at every point (zero when inactive), from
         the consecutive active points: pairs of two muscles' points are masked out."""
         muscle_of = self._paths.muscle_of
-        idx = np.flatnonzero(active)
+        every = bool(active.all())  # no gather nor scatter then (the same numbers)
+        idx = np.arange(len(points)) if every else np.flatnonzero(active)
         first = muscle_of[idx[:-1]]
         same = first == muscle_of[idx[1:]]
-        on_path = points[idx]
+        on_path = points if every else points[idx]
         d = on_path[1:] - on_path[:-1]
         seg_len = np.linalg.norm(d, axis=1)
         lengths = np.bincount(first, weights=seg_len * same, minlength=self.n_muscles)
@@ -299,6 +300,8 @@ class MuscleGeometry:
         c_on_path = np.zeros_like(on_path)
         c_on_path[1:] += u
         c_on_path[:-1] -= u
+        if every:
+            return lengths, c_on_path
         c = np.zeros_like(points)
         c[idx] = c_on_path
         return lengths, c

@@ -251,8 +251,7 @@ class StaticOptimization:
             frame, wrenches, geometry, forces, (self._point_body, points, point_forces), reserves
         )
         arms = geometry.moment_arms
-        actuated = np.zeros(nc, dtype=bool)
-        actuated[arms.indices[np.abs(arms.data) > 0]] = True
+        actuated = np.bincount(arms.indices, np.abs(arms.data) > 0, nc) > 0
         return StaticOptimizationResult(
             muscle_names=self._names[0],
             coordinate_names=self._names[1],
