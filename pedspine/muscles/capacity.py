@@ -164,32 +164,52 @@ def millard_active_force_length(
     curves: Sequence[MillardActiveForceLength], x: np.ndarray, curve_of: np.ndarray
 ) -> np.ndarray:
     """Several Millard curves in one pass: ``x[i]`` (normalised fibre length) on curve
-    ``curves[curve_of[i]]``. Each curve's table gives the start (one table over its five
-    sections: x increases through them, and section + u is continuous at their joints); the
-    Newton steps run on all values together."""
-    out = np.array([c.minimum_value for c in curves])[curve_of]
-    x_lo = np.array([c.x_range[0] for c in curves])[curve_of]
-    x_hi = np.array([c.x_range[1] for c in curves])[curve_of]
-    inside = (x > x_lo) & (x < x_hi)
-    if not np.any(inside):
+    ``curves[curve_of[i]]`` (see :class:`MillardStack`, which keeps this pass's constants for
+    a fixed set of muscles)."""
+    return MillardStack(tuple(curves), np.asarray(curve_of, dtype=int))(x)
+
+
+class MillardStack:
+    """Millard curves of a fixed set of values (``curve_of[i]``: the curve of value i) in one
+    pass, their constants gathered once. Each curve's table gives the start (one table over its
+    five sections: x increases through them, and section + u is continuous at their joints);
+    the Newton steps run on all values together."""
+
+    def __init__(self, curves: tuple[MillardActiveForceLength, ...], curve_of: np.ndarray):
+        self.curves, self.curve_of = curves, curve_of
+        self.minimum = np.array([c.minimum_value for c in curves])[curve_of]
+        self.x_lo = np.array([c.x_range[0] for c in curves])[curve_of]
+        self.x_hi = np.array([c.x_range[1] for c in curves])[curve_of]
+        self.polys = tuple(
+            np.hstack([getattr(c, name) for c in curves]) if curves else np.zeros((6, 0))
+            for name in ("_x_poly_t", "_dx_poly_t", "_y_poly_t")
+        )
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        out = self.minimum.copy()
+        inside = (x > self.x_lo) & (x < self.x_hi)
+        if not np.any(inside):
+            return out
+        xi, gi = x[inside], self.curve_of[inside]
+        if len(self.curves) == 1:
+            su = np.interp(xi, self.curves[0]._x_table_all, self.curves[0]._su_table)
+        else:
+            su = np.empty_like(xi)
+            for g, curve in enumerate(self.curves):
+                on = gi == g
+                su[on] = np.interp(xi[on], curve._x_table_all, curve._su_table)
+        section = np.minimum(su.astype(int), 4)
+        u = su - section
+        column = 5 * gi + section  # the section's column in the curves' stacked polynomials
+        x_poly, dx_poly, y_poly = self.polys
+        xp, dxp = x_poly[:, column], dx_poly[:, column]
+        for _ in range(MillardActiveForceLength.NEWTON_STEPS):
+            slope = _horner_t(dxp, u)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                step = np.where(slope > 0, (_horner_t(xp, u) - xi) / slope, 0.0)
+            u = np.minimum(np.maximum(u - step, 0.0), 1.0)
+        out[inside] = _horner_t(y_poly[:, column], u)
         return out
-    xi, gi = x[inside], curve_of[inside]
-    su = np.empty_like(xi)
-    for g, curve in enumerate(curves):
-        on = gi == g
-        su[on] = np.interp(xi[on], curve._x_table_all, curve._su_table)
-    section = np.minimum(su.astype(int), 4)
-    u = su - section
-    column = 5 * gi + section  # the section's column in the curves' stacked polynomials
-    xp = np.hstack([c._x_poly_t for c in curves])[:, column]
-    dxp = np.hstack([c._dx_poly_t for c in curves])[:, column]
-    for _ in range(MillardActiveForceLength.NEWTON_STEPS):
-        slope = _horner_t(dxp, u)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            step = np.where(slope > 0, (_horner_t(xp, u) - xi) / slope, 0.0)
-        u = np.minimum(np.maximum(u - step, 0.0), 1.0)
-    out[inside] = _horner_t(np.hstack([c._y_poly_t for c in curves])[:, column], u)
-    return out
 
 
 def _horner_t(coefficients: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -236,6 +256,7 @@ class MuscleCapacity:
         self._millard_curve_of = np.array(
             [distinct.index(keys[i]) for i in self._millard_index], dtype=int
         )
+        self._millard_stack = MillardStack(self._millard_curves, self._millard_curve_of)
         self._kshape = np.array(
             [m.properties.get("KshapeActive", THELEN_KSHAPE_ACTIVE_DEFAULT) for m in muscles]
         )
@@ -270,9 +291,7 @@ class MuscleCapacity:
             fl[thelen] = thelen_active_force_length(norm[thelen], self._kshape[thelen])
             fl[thelen & (cos_alpha < THELEN_MIN_COS_PENNATION)] = 0.0
         if len(self._millard_index):
-            fl[self._millard_index] = millard_active_force_length(
-                self._millard_curves, norm[self._millard_index], self._millard_curve_of
-            )
+            fl[self._millard_index] = self._millard_stack(norm[self._millard_index])
         degroote = self._degroote
         if degroote.any():
             lo, hi = DE_GROOTE_NORM_FIBER_LENGTH_RANGE
