@@ -141,29 +141,18 @@ class FreeSetGram:
         self.single, self.single_row, self.single_half_square = single
         self._build(free)
 
-    def _add(self, matrix: np.ndarray, which: np.ndarray, sign) -> np.ndarray:
-        """``matrix + A_W diag(sign) A_W' / 2`` for the variables W = which; ``sign`` is 1 or
-        an (n,) array of +-1 (a scalar keeps the product symmetric: BLAS syrk)."""
-        dense = which & ~self.single
-        if dense.any():
-            rows = self.at[dense]
-            if np.isscalar(sign):
-                matrix = matrix + (0.5 * sign) * (rows.T @ rows)
-            else:
-                matrix = matrix + rows.T @ (rows * (0.5 * sign[dense])[:, None])
-        diagonal = which & self.single
-        if diagonal.any():
-            m = matrix.shape[0]
-            half = self.single_half_square[diagonal]
-            add = np.bincount(
-                self.single_row[diagonal], half if np.isscalar(sign) else half * sign[diagonal], m
-            )
-            matrix.flat[:: m + 1] += add
-        return matrix
-
     def _build(self, free: np.ndarray) -> None:
+        """``A_F A_F' / 2`` from scratch: the dense rows' product (symmetric: BLAS syrk),
+        halved in place, and the one-entry variables on the diagonal."""
         m = self.at.shape[1]
-        self.matrix = self._add(np.zeros((m, m)), free, 1.0)
+        rows = self.at[free & ~self.single]
+        matrix = rows.T @ rows
+        matrix *= 0.5
+        diagonal = free & self.single
+        if diagonal.any():
+            add = np.bincount(self.single_row[diagonal], self.single_half_square[diagonal], m)
+            matrix.flat[:: m + 1] += add
+        self.matrix = matrix
         self.free = free
         self.factor: np.ndarray | None = None
 
