@@ -19,6 +19,19 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
+def wrenches(points: np.ndarray, forces: np.ndarray) -> np.ndarray:
+    """(..., 6) ``[f, p x f]``: forces applied at points as wrenches about the origin, written
+    into one array (the numbers of ``np.hstack([f, cross(p, f)])`` without its copies)."""
+    out = np.empty((*forces.shape[:-1], 6))
+    out[..., :3] = forces
+    a0, a1, a2 = points[..., 0], points[..., 1], points[..., 2]
+    b0, b1, b2 = forces[..., 0], forces[..., 1], forces[..., 2]
+    out[..., 3] = a1 * b2 - a2 * b1
+    out[..., 4] = a2 * b0 - a0 * b2
+    out[..., 5] = a0 * b1 - a1 * b0
+    return out
+
+
 def rotation_about_axis(axis: np.ndarray, angle_rad: float) -> np.ndarray:
     """3x3 rotation by ``angle_rad`` about the unit ``axis`` (Rodrigues)."""
     x, y, z = np.asarray(axis, dtype=float) / np.linalg.norm(axis)

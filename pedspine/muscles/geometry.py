@@ -28,7 +28,7 @@ import scipy.sparse as sp
 
 from ..frame import Frame
 from ..model import Model
-from ..spatial import cross
+from ..spatial import wrenches
 
 
 @dataclass(frozen=True)
@@ -276,7 +276,7 @@ class MuscleGeometry:
         active = self._active(frame.coordinate_values_si, len(points))
         lengths, c = self._segments(points, active)
         # spatial force of each (muscle, body) pair about the ground origin (-: on the body)
-        w = self._point_to_pair @ np.hstack([c, cross(points, c)])
+        w = self._point_to_pair @ wrenches(points, c)
         if with_moment_arms:
             arms = self._moment_arms(frame, w, c, active, dloc)
         else:

@@ -66,7 +66,8 @@ def joint_forces_of_loads(frame: Frame, loads: Iterable[Load]):
 def joint_wrenches_in_ground(frame: Frame, joints: Sequence[int]) -> np.ndarray:
     """(len(joints), 6) wrenches ``Data.f`` of the last RNEA pass on the frame's data, turned
     from the joints' local frames to ground axes about the ground origin."""
-    local = np.array([frame.data.f[j].vector for j in joints]).reshape(-1, 6)
+    f = frame.data.f.tolist()  # one conversion (indexing a StdVec per element costs more)
+    local = np.array([f[j].vector for j in joints]).reshape(-1, 6)
     t = frame.joint_placements[list(joints)].reshape(-1, 4, 4)
     force = np.einsum("kij,kj->ki", t[:, :3, :3], local[:, :3])
     moment = np.einsum("kij,kj->ki", t[:, :3, :3], local[:, 3:]) + cross(t[:, :3, 3], force)

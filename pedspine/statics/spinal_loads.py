@@ -38,7 +38,7 @@ from ..exceptions import InvalidValueError, UnknownNameError
 from ..frame import Frame
 from ..model import Model
 from ..muscles.geometry import MuscleGeometry, MuscleGeometryState
-from ..spatial import cross
+from ..spatial import cross, wrenches
 from .inverse_dynamics import generalized_forces
 from .loads import Load
 
@@ -195,7 +195,7 @@ class SpinalColumn:
         applied = self._above_pair @ (state.pair_wrench_per_tension[self._pairs] * tension[:, None])
         if supports is not None and len(supports[0]):
             bodies, points, f = supports
-            applied += self._above_body[:, bodies] @ np.hstack([f, cross(points, f)])
+            applied += self._above_body[:, bodies] @ wrenches(points, f)
         wrench = joint_wrenches - applied
         disc = frame.joint_placements[self._disc_parent] @ self._disc_offset
         rot, origin = disc[:, :3, :3], disc[:, :3, 3]
