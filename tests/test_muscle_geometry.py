@@ -244,3 +244,14 @@ def test_tangent_import_is_exact_at_the_default_knee_angle(tmp_path):
                 assert abs(arms[i, j] - theirs) < MOMENT_ARM_TOL_M, (
                     f"gait2354 (tangent) pose {k}: {m.name}/{c}: {arms[i, j]} vs {theirs}"
                 )
+
+
+def test_segment_lengths_are_numpys_norm_bit_for_bit():
+    """Path lengths feed the shipped builds' bytes: the fast lengths must equal
+    ``np.linalg.norm(d, axis=1)`` exactly, on seeded vectors over many magnitudes."""
+    from pedspine.muscles.geometry import segment_lengths
+
+    rng = np.random.default_rng(11)
+    for scale in (1e-9, 1e-3, 1.0, 1e3, 1e100):
+        d = rng.normal(size=(500, 3)) * scale
+        assert np.array_equal(segment_lengths(d), np.linalg.norm(d, axis=1)), scale

@@ -293,10 +293,11 @@ class MuscleGeometry:
         same = first == muscle_of[idx[1:]]
         on_path = points if every else points[idx]
         d = on_path[1:] - on_path[:-1]
-        seg_len = np.linalg.norm(d, axis=1)
-        lengths = np.bincount(first, weights=seg_len * same, minlength=self.n_muscles)
+        seg_len = segment_lengths(d)
+        same_f = same.astype(float)  # 1 or 0: the products of the bool mask, cast once
+        lengths = np.bincount(first, weights=seg_len * same_f, minlength=self.n_muscles)
         u = d / np.where(same, seg_len, 1.0)[:, None]
-        u *= same[:, None]  # zero between two muscles
+        u *= same_f[:, None]  # zero between two muscles
         c_on_path = np.zeros_like(on_path)
         c_on_path[1:] += u
         c_on_path[:-1] -= u
@@ -348,6 +349,14 @@ class MuscleGeometry:
         rot = frame.body_rotations[self._paths.body_of[k]]
         terms = scale * np.einsum("gi,gi->g", c[k], np.einsum("gij,gj->gi", rot, dloc))
         return np.bincount(entry, terms * active[k], minlength=len(self._pattern_rows))
+
+
+def segment_lengths(d: np.ndarray) -> np.ndarray:
+    """(n,) lengths of (n, 3) vectors: ``np.linalg.norm(d, axis=1)`` bit for bit (its
+    ``sqrt((d0 d0 + d1 d1) + d2 d2)``, the same products summed in the same order) without its
+    temporaries."""
+    d0, d1, d2 = d[:, 0], d[:, 1], d[:, 2]
+    return np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
 
 
 def _moving_location(p, values: list[float]) -> tuple[np.ndarray, np.ndarray]:
