@@ -28,6 +28,7 @@ import scipy.sparse as sp
 
 from ..frame import Frame
 from ..model import Model
+from ..sparse_pattern import pattern_template, with_data
 from ..spatial import wrenches
 
 
@@ -156,6 +157,7 @@ class MuscleGeometry:
         )
         self._csr_indptr = pattern.indptr
         self._csr_indices = pattern.indices
+        self._arms_template = pattern_template(pattern)  # every frame's moment arms' pattern
         # (muscle, coordinate) -> position of the entry in the CSR arrays
         position = np.empty(len(rows), dtype=int)
         position[pattern.data.astype(int)] = np.arange(len(rows))
@@ -336,10 +338,7 @@ class MuscleGeometry:
         dl = np.bincount(self._sum_entry, weights=terms, minlength=len(self._pattern_rows))
         if dloc is not None and len(self._moving_terms[0]):
             dl += self._moving_point_terms(frame, c, active, dloc)
-        return sp.csr_matrix(
-            (-dl, self._csr_indices, self._csr_indptr),
-            shape=(self.n_muscles, self.n_coordinates),
-        )
+        return with_data(self._arms_template, -dl)
 
     def _moving_point_terms(self, frame: Frame, c, active, slopes) -> np.ndarray:
         """dL/dq entries of the moving points' own motion, ``c_k . R_b dloc/dq`` (zero for

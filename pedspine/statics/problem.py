@@ -19,6 +19,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
+from ..sparse_pattern import pattern_template, with_data
+
 #: Stand-in for an infinite bound in the QP (normalised units).
 UNBOUNDED = 1e12
 
@@ -85,6 +87,7 @@ class ProblemStructure:
             ``A'`` (n_variables, n_coordinates).
         single_entry: the columns with one entry (mask), that entry's row and its position in
             A's data, each (n_variables,) (see :func:`single_entry_pattern`).
+        template: A's pattern, every frame's A made from it (:mod:`pedspine.sparse_pattern`).
     """
 
     indices: np.ndarray
@@ -98,12 +101,16 @@ class ProblemStructure:
     n_point_components: int
     transpose_position: np.ndarray = field(init=False, repr=False, compare=False)
     single_entry: tuple[np.ndarray, ...] = field(init=False, repr=False, compare=False)
+    template: sp.csc_matrix = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         n_c, n = self.shape
         column = np.repeat(np.arange(n), np.diff(self.indptr))
         object.__setattr__(self, "transpose_position", column * n_c + self.indices)
         object.__setattr__(self, "single_entry", single_entry_pattern(self.indices, self.indptr))
+        zeros = np.zeros(len(self.indices))
+        a = sp.csc_matrix((zeros, self.indices, self.indptr), shape=self.shape)
+        object.__setattr__(self, "template", pattern_template(a))
 
     def columns(
         self,
@@ -118,7 +125,7 @@ class ProblemStructure:
         data = np.concatenate(
             [arms_data * capacity_N[self.entry_muscle], reserve_optimal, points.ravel(order="F")]
         )
-        return sp.csc_matrix((data, self.indices, self.indptr), shape=self.shape)
+        return with_data(self.template, data)
 
     def problem(
         self,
