@@ -92,6 +92,17 @@ def kinematic_layout(model: Model) -> KinematicLayout:
     )
 
 
+def _placements(se3: list, joints) -> np.ndarray:
+    """(n_joints, 4, 4) homogeneous placements of ``se3`` (Pinocchio SE3s), the rows of
+    ``joints`` only (NaN elsewhere) when given."""
+    if joints is None:
+        return np.array([m.homogeneous for m in se3])
+    out = np.full((len(se3), 4, 4), np.nan)
+    if len(joints):
+        out[joints] = np.array([se3[j].homogeneous for j in joints])
+    return out
+
+
 class Frame:
     """Kinematics of a model at one configuration, computed once.
 
@@ -102,13 +113,16 @@ class Frame:
             m/s^2) in ``model.independent_coordinates`` order; None for zero (static frames).
         data: the Pinocchio ``Data`` to compute in (one per solver, reused frame after frame);
             a new one when None. It holds this frame's kinematics until the next frame uses it.
+        joints: Pinocchio joint ids whose placements a consumer will read (the others' rows
+            of ``joint_placements`` are NaN); None for every joint.
 
     Attributes:
         q: the configuration (checked, float).
         velocity, acceleration: coordinate rates (zeros when not given).
         coordinate_values_si: every coordinate's value (sidecar order: independent, coupled,
             locked).
-        joint_placements: (n_joints, 4, 4) transform joint -> ground of every Pinocchio joint.
+        joint_placements: (n_joints, 4, 4) transform joint -> ground of every Pinocchio joint
+            (of the ``joints`` asked for; NaN for the others).
         body_rotations: (n_bodies, 3, 3) and ``body_origins`` (n_bodies, 3): placement of every
             body (``layout.body_index`` order, the ground link last) in the ground frame.
         jacobian_extended: (6, nv_extended) Pinocchio's joint Jacobian in the world frame
@@ -116,7 +130,9 @@ class Frame:
             per joint including mimic joints.
     """
 
-    def __init__(self, model: Model, q, *, velocity=None, acceleration=None, data=None):
+    def __init__(
+        self, model: Model, q, *, velocity=None, acceleration=None, data=None, joints=None
+    ):
         pm = model.pin_model
         self.model = model
         self.layout = model.kinematic_layout
@@ -127,7 +143,7 @@ class Frame:
         pin.computeJointJacobians(pm, self.data, self.q)
         # the joints' placements from one tolist() (indexing a StdVec per element costs
         # more); the bodies' frames by Pinocchio itself (bit for bit its oMf), one per body
-        self.joint_placements = np.array([m.homogeneous for m in self.data.oMi.tolist()])
+        self.joint_placements = _placements(self.data.oMi.tolist(), joints)
         update = pin.updateFramePlacement
         ids = self.layout.body_frame_ids.tolist()
         bodies = np.array([update(pm, self.data, f).homogeneous for f in ids])

@@ -62,6 +62,22 @@ def test_placements_and_point_jacobians(model, seed):
         close(frame.point_jacobian(body, point), ref, f"{where}: point Jacobian")
 
 
+def test_joint_placements_of_the_joints_asked_for(model):
+    """A frame asked for some joints has Pinocchio's oMi on those rows and NaN on the others
+    (a consumer reading a joint it did not ask for fails loudly)."""
+    q = seeded_pose(model, 0)
+    pm = model.pin_model
+    data = pm.createData()
+    pin.forwardKinematics(pm, data, q)
+    joints = [0, 1, pm.njoints - 1]
+    frame = Frame(model, q, joints=joints)
+    for j in range(pm.njoints):
+        if j in joints:
+            close(frame.joint_placements[j], data.oMi[j].homogeneous, f"{model.name} joint {j}")
+        else:
+            assert np.isnan(frame.joint_placements[j]).all(), j
+
+
 @pytest.mark.parametrize("seed", SEEDS[:1])
 def test_moment_arms_are_the_generalised_forces_of_unit_tensions(model, seed):
     """r = -dL/dq = sum_k J_k^T f_k for a tension of 1 N (muscles without moving points: those

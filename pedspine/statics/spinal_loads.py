@@ -142,6 +142,8 @@ class SpinalColumn:
         #: Pinocchio id of each level's last URDF joint: its RNEA wrench is the level's
         self.wrench_joints = tuple(pm.getJointId(j.urdf_joints[-1]) for j in self.joints)
         self._disc_parent = np.array([pm.parents[f] for f in first], dtype=int)
+        #: Pinocchio joints whose placements :meth:`loads` and the RNEA wrenches read
+        self.placement_joints = frozenset(self.wrench_joints) | set(self._disc_parent.tolist())
         self._disc_offset = np.array([pm.jointPlacements[f].homogeneous for f in first]).reshape(
             -1, 4, 4
         )

@@ -161,9 +161,24 @@ class StaticOptimization:
         self.__dict__.update(state)
         self._data = self.model.pin_model.createData()
 
-    def frame(self, q: np.ndarray, *, velocity=None, acceleration=None) -> Frame:
-        """The kinematics of one frame, on this solver's Pinocchio data."""
-        return Frame(self.model, q, velocity=velocity, acceleration=acceleration, data=self._data)
+    def frame(self, q: np.ndarray, *, velocity=None, acceleration=None, joints=None) -> Frame:
+        """The kinematics of one frame, on this solver's Pinocchio data (``joints``: see
+        :class:`~pedspine.frame.Frame`)."""
+        return Frame(
+            self.model,
+            q,
+            velocity=velocity,
+            acceleration=acceleration,
+            data=self._data,
+            joints=joints,
+        )
+
+    def frame_joints(self, loads: Sequence[Load]) -> list[int]:
+        """Pinocchio joints whose placements a solve reads: the spinal levels' and those of
+        the loaded bodies (loads in ground axes are turned into their joint's frame)."""
+        layout = self.model.kinematic_layout
+        loaded = {int(layout.body_joint[layout.index(load.body, self.model)]) for load in loads}
+        return sorted(self.spine.placement_joints | loaded)
 
     def point_jacobians(self, frame: Frame | np.ndarray) -> np.ndarray:
         """(n_point_actuators, 3, n_coordinates) Jacobians of the actuator points, ground axes,
@@ -228,7 +243,8 @@ class StaticOptimization:
         """
         loads = check_loads(self.model, loads)
         with single_threaded():
-            frame = self.frame(q, velocity=velocity, acceleration=acceleration)
+            joints = self.frame_joints(loads)
+            frame = self.frame(q, velocity=velocity, acceleration=acceleration, joints=joints)
             problem, capacity, geometry, wrenches = self.build(frame, loads)
             solution = self.solver.solve(problem, self._previous_x if warm_start else None)
             self.last_timings_s["qp"] = solution.solve_time_s
