@@ -126,7 +126,7 @@ class FreeSetGram:
     """The dual's Hessian ``A_F A_F' / 2`` over a free set F and its Cholesky factor, kept
     up to date by rank updates as F changes (rebuilt when much of F changes) and factored
     only when a solve needs it. Variables with one nonzero in A (the reserves) add to the
-    diagonal only and are kept out of the dense products.
+    diagonal only and are kept out of the dense product of a rebuild.
 
     Args:
         at: (n, m) C-contiguous ``A'`` (one row per variable: rows of the free set are read
@@ -167,17 +167,11 @@ class FreeSetGram:
             self.factor = None
 
     def _update(self, changed: np.ndarray, entering: np.ndarray) -> None:
-        """Rank update for a few variables (indices ``changed``; ``entering``: joining F)."""
-        single = self.single[changed]
-        dense, sign = changed[~single], np.where(entering[~single], 0.5, -0.5)
-        if len(dense):
-            rows = self.at[dense]
-            self.matrix += rows.T @ (rows * sign[:, None])
-        if single.any():
-            ones = changed[single]
-            m = self.matrix.shape[0]
-            half = np.where(entering[single], 1.0, -1.0) * self.single_half_square[ones]
-            self.matrix.flat[:: m + 1] += np.bincount(self.single_row[ones], half, m)
+        """Rank update for a few variables (indices ``changed``; ``entering``: joining F).
+        One-entry variables go through the same product: their rows' zeros add exact zeros
+        off the diagonal, and a few more rows cost less than handling them apart."""
+        rows = self.at[changed]
+        self.matrix += rows.T @ (rows * np.where(entering, 0.5, -0.5)[:, None])
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         """``(A_F A_F' / 2)^-1 rhs``; LinAlgError when the matrix is not positive definite
