@@ -181,8 +181,8 @@ class MuscleGeometry:
         # only the pairs and columns some term uses enter the product W J (about 2/3 of it)
         self._used_pairs, pair_pos = np.unique(np.array(pair_ix, dtype=int), return_inverse=True)
         self._used_ext, ext_pos = np.unique(ext, return_inverse=True)
-        # position of (pair, extended column) in the flat (used pairs, used columns) product
-        self._sum_flat = pair_pos * len(self._used_ext) + ext_pos
+        # position of (pair, extended column) in the flat (used columns, used pairs) product
+        self._sum_flat = ext_pos * len(self._used_pairs) + pair_pos
         self._sum_scale = self._ext_scale[ext]
 
     def _set_moving(self) -> None:
@@ -331,8 +331,10 @@ class MuscleGeometry:
         return active
 
     def _moment_arms(self, frame: Frame, w, c, active, dloc) -> sp.csr_matrix:
-        # every pair's w . J[:, e] at once (a small dense product), then the pattern's terms
-        product = np.take(w, self._used_pairs, axis=0) @ frame.jacobian_extended[:, self._used_ext]
+        # every pair's w . J[:, e] at once (a small dense product: J' W', its long rows the
+        # faster way round for BLAS), then the pattern's terms
+        jac_t = np.ascontiguousarray(frame.jacobian_extended[:, self._used_ext].T)
+        product = jac_t @ np.ascontiguousarray(np.take(w, self._used_pairs, axis=0).T)
         terms = np.take(product.ravel(), self._sum_flat)
         terms *= self._sum_scale
         dl = np.bincount(self._sum_entry, weights=terms, minlength=len(self._pattern_rows))
