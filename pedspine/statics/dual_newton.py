@@ -46,7 +46,7 @@ REBUILD_SHARE = 0.5
 
 def _state(y0, v, lo, hi, t: float):
     """At ``y0 + t v``: g(t), the free set and the set at the lower bound."""
-    y = y0 + t * v
+    y = y0 + v if t == 1.0 else y0 + t * v  # 1.0 * v is v: the same numbers, one pass less
     x = np.minimum(np.maximum(y, lo), hi)
     return 2.0 * float(v @ x), (y > lo) & (y < hi), y <= lo
 
