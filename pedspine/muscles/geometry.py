@@ -28,7 +28,8 @@ import scipy.sparse as sp
 
 from ..frame import Frame
 from ..model import Model
-from ..spatial import cross
+from ..sparse_pattern import pattern_template, with_data
+from ..spatial import wrenches
 
 
 @dataclass(frozen=True)
@@ -156,6 +157,7 @@ class MuscleGeometry:
         )
         self._csr_indptr = pattern.indptr
         self._csr_indices = pattern.indices
+        self._arms_template = pattern_template(pattern)  # every frame's moment arms' pattern
         # (muscle, coordinate) -> position of the entry in the CSR arrays
         position = np.empty(len(rows), dtype=int)
         position[pattern.data.astype(int)] = np.arange(len(rows))
@@ -179,8 +181,8 @@ class MuscleGeometry:
         # only the pairs and columns some term uses enter the product W J (about 2/3 of it)
         self._used_pairs, pair_pos = np.unique(np.array(pair_ix, dtype=int), return_inverse=True)
         self._used_ext, ext_pos = np.unique(ext, return_inverse=True)
-        # position of (pair, extended column) in the flat (used pairs, used columns) product
-        self._sum_flat = pair_pos * len(self._used_ext) + ext_pos
+        # position of (pair, extended column) in the flat (used columns, used pairs) product
+        self._sum_flat = ext_pos * len(self._used_pairs) + pair_pos
         self._sum_scale = self._ext_scale[ext]
 
     def _set_moving(self) -> None:
@@ -276,7 +278,7 @@ class MuscleGeometry:
         active = self._active(frame.coordinate_values_si, len(points))
         lengths, c = self._segments(points, active)
         # spatial force of each (muscle, body) pair about the ground origin (-: on the body)
-        w = self._point_to_pair @ np.hstack([c, cross(points, c)])
+        w = self._point_to_pair @ wrenches(points, c)
         if with_moment_arms:
             arms = self._moment_arms(frame, w, c, active, dloc)
         else:
@@ -287,18 +289,22 @@ class MuscleGeometry:
         """Path lengths and ``c = u_in - u_out`` at every point (zero when inactive), from
         the consecutive active points: pairs of two muscles' points are masked out."""
         muscle_of = self._paths.muscle_of
-        idx = np.flatnonzero(active)
+        every = bool(active.all())  # no gather nor scatter then (the same numbers)
+        idx = np.arange(len(points)) if every else np.flatnonzero(active)
         first = muscle_of[idx[:-1]]
         same = first == muscle_of[idx[1:]]
-        on_path = points[idx]
+        on_path = points if every else points[idx]
         d = on_path[1:] - on_path[:-1]
-        seg_len = np.linalg.norm(d, axis=1)
-        lengths = np.bincount(first, weights=seg_len * same, minlength=self.n_muscles)
+        seg_len = segment_lengths(d)
+        same_f = same.astype(float)  # 1 or 0: the products of the bool mask, cast once
+        lengths = np.bincount(first, weights=seg_len * same_f, minlength=self.n_muscles)
         u = d / np.where(same, seg_len, 1.0)[:, None]
-        u *= same[:, None]  # zero between two muscles
+        u *= same_f[:, None]  # zero between two muscles
         c_on_path = np.zeros_like(on_path)
         c_on_path[1:] += u
         c_on_path[:-1] -= u
+        if every:
+            return lengths, c_on_path
         c = np.zeros_like(points)
         c[idx] = c_on_path
         return lengths, c
@@ -325,17 +331,16 @@ class MuscleGeometry:
         return active
 
     def _moment_arms(self, frame: Frame, w, c, active, dloc) -> sp.csr_matrix:
-        # every pair's w . J[:, e] at once (a small dense product), then the pattern's terms
-        product = np.take(w, self._used_pairs, axis=0) @ frame.jacobian_extended[:, self._used_ext]
+        # every pair's w . J[:, e] at once (a small dense product: J' W', its long rows the
+        # faster way round for BLAS), then the pattern's terms
+        jac_t = np.ascontiguousarray(frame.jacobian_extended[:, self._used_ext].T)
+        product = jac_t @ np.ascontiguousarray(np.take(w, self._used_pairs, axis=0).T)
         terms = np.take(product.ravel(), self._sum_flat)
         terms *= self._sum_scale
         dl = np.bincount(self._sum_entry, weights=terms, minlength=len(self._pattern_rows))
         if dloc is not None and len(self._moving_terms[0]):
             dl += self._moving_point_terms(frame, c, active, dloc)
-        return sp.csr_matrix(
-            (-dl, self._csr_indices, self._csr_indptr),
-            shape=(self.n_muscles, self.n_coordinates),
-        )
+        return with_data(self._arms_template, -dl)
 
     def _moving_point_terms(self, frame: Frame, c, active, slopes) -> np.ndarray:
         """dL/dq entries of the moving points' own motion, ``c_k . R_b dloc/dq`` (zero for
@@ -345,6 +350,14 @@ class MuscleGeometry:
         rot = frame.body_rotations[self._paths.body_of[k]]
         terms = scale * np.einsum("gi,gi->g", c[k], np.einsum("gij,gj->gi", rot, dloc))
         return np.bincount(entry, terms * active[k], minlength=len(self._pattern_rows))
+
+
+def segment_lengths(d: np.ndarray) -> np.ndarray:
+    """(n,) lengths of (n, 3) vectors: ``np.linalg.norm(d, axis=1)`` bit for bit (its
+    ``sqrt((d0 d0 + d1 d1) + d2 d2)``, the same products summed in the same order) without its
+    temporaries."""
+    d0, d1, d2 = d[:, 0], d[:, 1], d[:, 2]
+    return np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
 
 
 def _moving_location(p, values: list[float]) -> tuple[np.ndarray, np.ndarray]:

@@ -38,7 +38,7 @@ from ..exceptions import InvalidValueError, UnknownNameError
 from ..frame import Frame
 from ..model import Model
 from ..muscles.geometry import MuscleGeometry, MuscleGeometryState
-from ..spatial import cross
+from ..spatial import cross, wrenches
 from .inverse_dynamics import generalized_forces
 from .loads import Load
 
@@ -142,6 +142,8 @@ class SpinalColumn:
         #: Pinocchio id of each level's last URDF joint: its RNEA wrench is the level's
         self.wrench_joints = tuple(pm.getJointId(j.urdf_joints[-1]) for j in self.joints)
         self._disc_parent = np.array([pm.parents[f] for f in first], dtype=int)
+        #: Pinocchio joints whose placements :meth:`loads` and the RNEA wrenches read
+        self.placement_joints = frozenset(self.wrench_joints) | set(self._disc_parent.tolist())
         self._disc_offset = np.array([pm.jointPlacements[f].homogeneous for f in first]).reshape(
             -1, 4, 4
         )
@@ -195,7 +197,7 @@ class SpinalColumn:
         applied = self._above_pair @ (state.pair_wrench_per_tension[self._pairs] * tension[:, None])
         if supports is not None and len(supports[0]):
             bodies, points, f = supports
-            applied += self._above_body[:, bodies] @ np.hstack([f, cross(points, f)])
+            applied += self._above_body[:, bodies] @ wrenches(points, f)
         wrench = joint_wrenches - applied
         disc = frame.joint_placements[self._disc_parent] @ self._disc_offset
         rot, origin = disc[:, :3, :3], disc[:, :3, 3]
