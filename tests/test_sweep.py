@@ -550,3 +550,23 @@ def test_a_bad_executor_is_refused_before_the_folder_is_made(tmp_path, options, 
             **options,
         )
     assert not (tmp_path / "o").exists()
+
+
+def test_batches_keep_a_model_on_one_worker_yet_spread_one_model_over_all():
+    from pedspine.sweep.run import MAX_BATCH, batches_of
+
+    many = [
+        Case(sex, age, None, None, "standing_relaxed", (("load_scale", 1.0 + k / 100),))
+        for sex in ("male", "female")
+        for age in range(6, 19)
+        for k in range(40)
+    ]
+    batches = batches_of(many, n_workers=2)
+    assert sorted(len(b) for b in batches) == [40] * 26  # one batch per model
+    assert all(len({c.model_key for c in b}) == 1 for b in batches)
+    one = [
+        Case("male", 10, None, None, "standing_relaxed", (("load_scale", k),)) for k in range(1000)
+    ]
+    batches = batches_of([*one], n_workers=2)
+    assert len(batches) >= 2 * 2 and all(len(b) >= MAX_BATCH for b in batches)
+    assert sum(len(b) for b in batches) == 1000

@@ -8,6 +8,7 @@ resumes; a finished one returns its table at once).
 
 from __future__ import annotations
 
+import itertools
 import math
 import sys
 from pathlib import Path
@@ -38,12 +39,22 @@ def runner_name(runner) -> str:
 
 
 def batches_of(cases: list[Case], n_workers: int, batch_size: int | None = None) -> list:
-    """Cases grouped by model (so a worker reuses its model), cut into batches."""
+    """Cases grouped by model, each model's cases cut into as few batches as keep every worker
+    busy: a worker then loads only the models of its batches (with 26 models and 2 workers,
+    about 13 each instead of all 26), while a sweep of one model still spreads over all of them.
+    A batch has at least ``MAX_BATCH`` cases unless its model has fewer (``batch_size`` fixes
+    it)."""
     ordered = sorted(cases, key=lambda c: repr(c.model_key))
-    size = batch_size or max(
-        1, min(MAX_BATCH, math.ceil(len(ordered) / (n_workers * BATCHES_PER_WORKER)))
-    )
-    return [ordered[i : i + size] for i in range(0, len(ordered), size)]
+    if batch_size is not None:
+        return [ordered[i : i + batch_size] for i in range(0, len(ordered), batch_size)]
+    size = max(MAX_BATCH, math.ceil(len(ordered) / (n_workers * BATCHES_PER_WORKER)))
+    batches = []
+    for _, group in itertools.groupby(ordered, key=lambda c: repr(c.model_key)):
+        group = list(group)
+        n = math.ceil(len(group) / size)
+        step = math.ceil(len(group) / n)
+        batches += [group[i : i + step] for i in range(0, len(group), step)]
+    return batches
 
 
 def _progress(total: int, done: int, name: str, enabled: bool):
