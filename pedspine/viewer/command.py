@@ -2,9 +2,9 @@
 
 ``pedspine view --model adult_male --pose L3_L4_FE=-10 --solve --html out.html`` writes a
 static page; without ``--html`` it opens the live meshcat viewer and waits (Ctrl-C). Models
-are shipped names (``--model``) or, once :mod:`pedspine.models` exists, pediatric models
-(``--sex``, ``--age``). ``--task`` runs a task of :mod:`pedspine.tasks` (when it exists) and
-shows its solution. Arguments are checked (model, coordinates, ranges) before anything is
+are shipped names (``--model``) or pediatric models (``--sex``, ``--age``, through
+:func:`pedspine.load_model`). ``--task`` runs a task of :mod:`pedspine.tasks` and shows its
+solution. Arguments are checked (model, coordinates, ranges) before anything is
 drawn; errors are pedspine errors, which the CLI prints as one line with exit status 2.
 """
 
