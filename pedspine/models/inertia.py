@@ -32,7 +32,7 @@ from .segments import segment_bodies, segment_rules, segment_sides
 Z = np.array([0.0, 0.0, 1.0])
 
 
-def segment_axis(model: Model, segment: str, side: str, x, mk, hand_length_m: float):
+def segment_axis(segment: str, side: str, x, mk, hand_length_m: float):
     """(proximal point, unit axis, length L) of a segment in ground at neutral."""
     rule = segment_rules()[segment]
     p = landmark_point(rule.proximal.format(side=side), x, mk)
@@ -105,7 +105,7 @@ def apply_table_a3(
             continue
         for side in segment_sides(seg):
             bodies = [b for b in segment_bodies(seg, side) if out.bodies[b].mass_kg > 0]
-            p, u, length = segment_axis(loaded, seg, side, x, mk, hand_m)
+            p, u, length = segment_axis(seg, side, x, mk, hand_m)
             row: dict[str, object] = {"segment": seg, "side": side, "length_m": length}
             if rule.a3_key in com:
                 _, c, _, _ = composite(out, bodies, x)

@@ -75,7 +75,7 @@ def segment_sides(segment: str) -> tuple[str, ...]:
     return SIDES if segment_rules()[segment].length_rule not in ("trunk",) else ("",)
 
 
-def _point(model: Model, name: str, side: str, x, mk) -> np.ndarray:
+def _point(name: str, side: str, x, mk) -> np.ndarray:
     return landmark_point(name.format(side=side), x, mk)
 
 
@@ -93,7 +93,7 @@ def measure_lengths(model: Model) -> dict[str, float]:
     for seg, rule in segment_rules().items():
         if rule.length_rule != "distance":
             continue
-        ends = [[_point(model, p, s, x, mk) for p in (rule.proximal, rule.distal)] for s in SIDES]
+        ends = [[_point(p, s, x, mk) for p in (rule.proximal, rule.distal)] for s in SIDES]
         out[seg] = float(np.mean([np.linalg.norm(a - b) for a, b in ends]))
         out[f"{seg}_drop"] = float(np.mean([a[UP] - b[UP] for a, b in ends]))
     out["ankle_height"] = float(
