@@ -570,3 +570,21 @@ def test_batches_keep_a_model_on_one_worker_yet_spread_one_model_over_all():
     batches = batches_of([*one], n_workers=2)
     assert len(batches) >= 2 * 2 and all(len(b) >= MAX_BATCH for b in batches)
     assert sum(len(b) for b in batches) == 1000
+
+
+def test_reading_results_leaves_a_running_writers_temporary_chunk_alone(tmp_path):
+    """read_results is read-only; a writer's .tmp chunk (its pid in the name, alive) survives
+    it, and only a dead writer's is cleaned when a sweep opens the folder."""
+    import os
+
+    spec = {"sexes": ["male"], "ages_years": [10], "tasks": ["standing_relaxed"]}
+    run_sweep(spec, tmp_path, executor="inprocess", progress=False)
+    chunks = tmp_path / "chunks"
+    alive = chunks / f".tmp-part-{0:020d}-{os.getpid()}-000001.parquet"
+    dead = chunks / f".tmp-part-{0:020d}-999999999-000001.parquet"
+    alive.write_bytes(b"being written")
+    dead.write_bytes(b"left by a killed process")
+    read_results(tmp_path)
+    assert alive.exists() and dead.exists()
+    run_sweep(spec, tmp_path, executor="inprocess", progress=False)  # opens the folder: resume
+    assert alive.exists() and not dead.exists()

@@ -351,3 +351,23 @@ def test_support_and_reserve_bounds_are_checked():
     floor = PointActuator("floor", "calcn_r", (0, 0, 0), 100.0, {"y": (0.0, 50.0)})
     low, high = floor.normalised_bounds()
     assert list(low) == [-1.0, 0.0, -1.0] and list(high) == [1.0, 0.5, 1.0]
+
+
+@pytest.mark.parametrize(("age", "pelvis_tilt_deg"), [(7, 90.0), (12, 85.0)])
+def test_a_shared_solver_takes_the_posture_row_of_the_models_age(age, pelvis_tilt_deg):
+    """validate and the sweeps build one solver per model and task (``base=``): the posture
+    row must still follow the model's age (Sinaki supine: 90 deg at 6-9, 85 deg at 10-18,
+    Table A6), for the task solver and the strength problem alike."""
+    import math
+
+    from pedspine import load_model
+    from pedspine.statics.static_optimization import StaticOptimization
+    from pedspine.tasks.run import task_static_optimization
+    from pedspine.tasks.strength import StrengthProblem
+
+    model = load_model("male", age)
+    task = load_task("mtms_supine_flexion")
+    _, q, _, _ = task_static_optimization(model, task, base=StaticOptimization(model))
+    got = math.degrees(model.coordinate_values(q)["pelvis_tilt"])
+    assert got == pytest.approx(pelvis_tilt_deg), (model.name, got)
+    assert StrengthProblem(model, task).age_years == age, model.name

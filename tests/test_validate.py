@@ -134,3 +134,11 @@ def test_readme_main_job_is_validate_on_the_shipped_files_alone():
     assert main_job == "pip install -e . && pedspine validate", main_job
     assert "scripts/" not in first_block and "../shared" not in first_block
     assert "## Rebuilding the models" in readme
+
+
+def test_an_output_path_that_is_a_file_is_refused_in_one_line(tmp_path, capsys):
+    out = tmp_path / "a_file"
+    out.write_text("not a folder")
+    assert main(["validate", "--models", "male:10", "--out", str(out), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("pedspine: error: ") and err.count("\n") == 1 and "a_file" in err, err

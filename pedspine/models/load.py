@@ -7,6 +7,7 @@ from collections.abc import Mapping
 from ..data import shipped_models
 from ..model import Model
 from .pediatric import build_pediatric, model_name
+from .recipe import check_offsets as recipe_offsets
 from .recipe import recipe_for
 
 
@@ -54,7 +55,8 @@ def load_model(
     if height_m is not None or mass_kg is not None:
         name = subject_model_name(recipe.sex, recipe.age_years, recipe.stature_m, recipe.mass_kg)
     if alignment_offset_deg:
-        name += "_aligned"
+        offsets = sorted(recipe_offsets(alignment_offset_deg).items())
+        name += "_aligned_" + "_".join(f"{k.replace('/', '')}{v:+g}" for k, v in offsets)
     build = build_pediatric(recipe, name)
     conversion = build.conversion
     model = Model.from_documents(conversion.urdf, conversion.sidecar, check_schema=False)

@@ -113,14 +113,17 @@ def _chunk(out_dir: Path, model_name: str) -> Path:
 
 def write_chunk(out_dir: Path, model_name: str, rows: list[dict]) -> Path:
     """Write one model's rows whole or not at all (temporary file, then rename)."""
-    path = _chunk(out_dir, model_name)
-    tmp = path.with_suffix(".csv.tmp")
     import pandas as pd
 
     from .records import COLUMNS
 
-    pd.DataFrame(rows, columns=list(COLUMNS)).to_csv(tmp, index=False)
-    os.replace(tmp, path)
+    path = _chunk(out_dir, model_name)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        pd.DataFrame(rows, columns=list(COLUMNS)).to_csv(tmp, index=False)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
     return path
 
 
@@ -208,7 +211,7 @@ def study_tables(frame) -> dict:
 def _out_dir(out_dir) -> Path:
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
-        raise OutputPathError("output folder", out, "a folder (or a path to create)")
+        raise OutputPathError("output folder", out, "is a file", "a folder (or a path to create)")
     out.mkdir(parents=True, exist_ok=True)
     return out
 

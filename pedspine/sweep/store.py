@@ -67,19 +67,21 @@ def record_rows(record: CaseRecord) -> list[dict]:
 class ResultStore:
     """The output folder of a sweep (created if missing)."""
 
-    def __init__(self, out_dir: str | Path, runner_name: str):
+    def __init__(self, out_dir: str | Path, runner_name: str, *, read_only: bool = False):
         self.out_dir = Path(out_dir)
         self.chunk_dir = self.out_dir / CHUNKS
         self.runner_name = runner_name
         self._seq = 0
-        self._open()
+        if not read_only:  # a reader never touches what a running sweep may be writing
+            self._open()
 
     def _open(self) -> None:
         if self.out_dir.exists() and not self.out_dir.is_dir():
             raise OutputPathError("output folder", self.out_dir, "is a file", "a folder")
         self.chunk_dir.mkdir(parents=True, exist_ok=True)
         for stale in self.chunk_dir.glob(".tmp-*"):  # left by a process killed mid-write
-            stale.unlink()
+            if not _alive(_writer_pid(stale.name)):
+                stale.unlink(missing_ok=True)
         manifest = self.out_dir / MANIFEST
         if manifest.is_file():
             previous = json.loads(manifest.read_text(encoding="utf-8")).get("runner")
@@ -144,6 +146,26 @@ class ResultStore:
         return table.sort_values(["case_id", "output"], kind="stable").reset_index(drop=True)
 
 
+def _writer_pid(name: str) -> int:
+    """The writer's process id in a chunk's temporary name (``.tmp-part-TIME-PID-SEQ.parquet``),
+    or 0 when the name has none."""
+    parts = name.split("-")
+    return int(parts[3]) if len(parts) > 3 and parts[3].isdigit() else 0
+
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` runs (0: unknown, taken as not running)."""
+    if pid <= 0:
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
 class ChunkBuffer:
     """Finished cases held until ``max_cases`` of them or ``max_seconds`` since the last write,
     then written as one chunk; whatever is held is written on exit, also on an exception
@@ -192,4 +214,4 @@ def read_results(out_dir: str | Path):
             f"a folder with {MANIFEST}, written by run_sweep",
         )
     runner = json.loads((out_dir / MANIFEST).read_text(encoding="utf-8")).get("runner")
-    return ResultStore(out_dir, runner).read()
+    return ResultStore(out_dir, runner, read_only=True).read()

@@ -126,5 +126,5 @@ class TaskCaseRunner:
                 warm_start=False,
             )
         finally:
-            capacity.f0_N = solvers.base_f0_N
+            capacity.f0_N = solvers.base_f0_N.copy()
         return _outputs(record)

@@ -138,6 +138,8 @@ def task_static_optimization(
     ``base``: a :class:`StaticOptimization` of ``model`` to share muscle geometry with (one per
     model serves every task: :meth:`StaticOptimization.with_actuators`); made when None.
     """
+    if age_years is None:  # a pediatric model knows its age (pedspine.load_model sets it)
+        age_years = getattr(model, "age_years", None)
     q, clamped = task_pose(model, task, age_years)
     supports = [s.to_actuator(model) for s in task.supports]
     base = base or StaticOptimization(model)

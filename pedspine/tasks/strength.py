@@ -108,6 +108,8 @@ class StrengthProblem:
             raise InvalidValueError(
                 f"scaled loads of task {task.name!r}", scaled, f"only {task.strength.load!r}"
             )
+        if age_years is None:  # a pediatric model knows its age (pedspine.load_model sets it)
+            age_years = getattr(model, "age_years", None)
         self.model, self.task, self.age_years = model, task, age_years
         self.solver = task_static_optimization(model, task, age_years=age_years, base=base)
         self.spec = task.load(task.strength.load)
