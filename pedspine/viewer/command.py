@@ -18,10 +18,6 @@ from ..exceptions import InvalidValueError
 from ..model import Model
 from .errors import NotAvailableError
 
-#: Heel and toe of each foot on the paper's 10 kN point actuators (docs/statics.md), in the
-#: calcaneus frame (m); the floor of ``--solve``.
-FLOOR_POINTS_M = (("heel", (0.0, -0.02, 0.0)), ("toe", (0.18, -0.02, 0.0)))
-
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     which = p.add_argument_group("model (one of)")
@@ -103,16 +99,12 @@ def parse_pose(items: list[str]) -> dict[str, float]:
 
 
 def stand(model: Model, q, loads=()):
-    """Standing at q (with external ``loads``): static optimisation on heel and toe point
-    actuators (:data:`FLOOR_POINTS_M` on ``calcn_r`` and ``calcn_l``)."""
-    from ..statics.reserves import PointActuator
+    """Standing at q (with external ``loads``): static optimisation on the heel and toe point
+    actuators of :func:`pedspine.statics.standing.floor_supports`."""
+    from ..statics.standing import floor_supports
     from ..statics.static_optimization import StaticOptimization
 
-    floor = [
-        PointActuator(f"{where}_{side}", f"calcn_{side}", point)
-        for side in "rl"
-        for where, point in FLOOR_POINTS_M
-    ]
+    floor = floor_supports(model)
     return StaticOptimization(model, point_actuators=floor).solve(q, list(loads))
 
 
