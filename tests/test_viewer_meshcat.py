@@ -130,3 +130,23 @@ def test_a_task_on_a_pediatric_model_is_drawn_with_its_solution(tmp_path, capsys
     assert main([*args, "--html", str(out)]) == 0, capsys.readouterr().err
     page = out.read_text()
     assert "female_10" in page and "muscle activation" in page
+
+
+def test_an_age_sweep_animates_each_frame_on_its_own_model():
+    """(q, result, model) frames: each frame is drawn from its own pediatric model, so the
+    6-year-old's femur sits lower than the 18-year-old's."""
+    from pedspine import load_model
+    from pedspine.viewer import static_html
+
+    young, old = load_model("male", 6), load_model("male", 18)
+    frames = [(m.pose(), None, m) for m in (young, old)]
+    cmds = commands_of(static_html(young, frames=frames))
+    transforms = {c["path"]: c["matrix"] for c in cmds if c["type"] == "set_transform"}
+    heights = []
+    for i, m in enumerate((young, old)):
+        t = np.array(transforms[f"/meshcat/pedspine/frames/{i}/skeleton/bones/femur_r"])
+        x = m.body_placements(m.pose())
+        hip, knee = x["femur_r"][:3, 3], x["tibia_r"][:3, 3]
+        np.testing.assert_allclose(t.reshape(4, 4).T[:3, 3], (hip + knee) / 2, atol=1e-6)
+        heights.append(t.reshape(4, 4).T[1, 3])
+    assert heights[0] < heights[1], heights

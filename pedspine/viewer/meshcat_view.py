@@ -60,10 +60,13 @@ def meshcat_modules():
 
 @dataclass(frozen=True)
 class AnimationFrame:
-    """One frame of an animation: a configuration q and, optionally, its solution."""
+    """One frame of an animation: a configuration q, optionally its solution, and optionally
+    its own model (an age sweep: each frame another pediatric model; default: the animation's
+    model)."""
 
     q: np.ndarray
     result: object = None
+    model: Model | None = None
 
 
 class _Recorder:
@@ -241,7 +244,8 @@ def _recording_visualizer():
 
 
 def _frames(frames: Iterable) -> list[AnimationFrame]:
-    """AnimationFrames of frames given as AnimationFrame, (q, result) or (q,) tuples, or q."""
+    """AnimationFrames of frames given as AnimationFrame, (q, result[, model]) or (q,) tuples,
+    or q."""
     out = []
     for f in frames:
         if not isinstance(f, AnimationFrame):
@@ -256,7 +260,7 @@ def draw_animation(vis, model: Model, frames: Sequence[AnimationFrame], fps: flo
     """Each frame's scene under ``pedspine/frames/<i>``, shown one at a time by a meshcat
     animation of their visibility (meshcat's play controls step through them)."""
     _, _, anim = meshcat_modules()
-    scenes = [build_scene(model, f.q, f.result) for f in frames]
+    scenes = [build_scene(f.model or model, f.q, f.result) for f in frames]
     for i, scene in enumerate(scenes):
         draw_scene(vis, scene, f"{ROOT}/frames/{i}")
         vis[f"{ROOT}/frames/{i}"].set_property("visible", i == 0)
@@ -314,8 +318,9 @@ def show(model: Model, q=None, result=None, *, viewer=None, open_browser: bool =
 
 
 def animate(model: Model, frames, *, fps: float = 2.0, viewer=None, open_browser: bool = True):
-    """Play a sequence of frames ((q, result) pairs or :class:`AnimationFrame`) in a live
-    viewer, e.g. a flexion ramp or an age sweep; meshcat's animation controls replay it."""
+    """Play a sequence of frames ((q, result) pairs, (q, result, model) triples or
+    :class:`AnimationFrame`) in a live viewer, e.g. a flexion ramp on one model, or an age sweep
+    with each frame's own model; meshcat's animation controls replay it."""
     vis = live_visualizer(viewer, open_browser)
     vis[ROOT].delete()
     scene = draw_animation(vis, model, _frames(frames), fps)
