@@ -588,3 +588,23 @@ def test_reading_results_leaves_a_running_writers_temporary_chunk_alone(tmp_path
     assert alive.exists() and dead.exists()
     run_sweep(spec, tmp_path, executor="inprocess", progress=False)  # opens the folder: resume
     assert alive.exists() and not dead.exists()
+
+
+def test_batches_running_at_an_interruption_are_handed_back_not_dropped(monkeypatch):
+    """Ctrl-C / SIGTERM while workers run: the batches not started are cancelled, the running
+    ones finish and come back in ``salvaged`` (run_sweep writes them) instead of being lost."""
+    from pedspine.sweep.executors import ProcessExecutor
+
+    monkeypatch.setenv("SWEEP_TEST_DELAY_S", "0.3")  # inherited by the spawned workers
+    cases = [Case("male", 6 + k, None, None, "t", (("load_scale", 1.0),)) for k in range(8)]
+    ex = ProcessExecutor(2)
+    with ex:
+        gen = ex.map_unordered([[c] for c in cases], sweep_runners.Arithmetic())
+        first = next(gen)
+        with pytest.raises(KeyboardInterrupt):
+            gen.throw(KeyboardInterrupt)
+    handed = {r.case.case_id for r in first}
+    salvaged = {r.case.case_id for batch in ex.salvaged for r in batch}
+    assert salvaged and not salvaged & handed, (handed, salvaged)
+    assert len(handed | salvaged) < len(cases)  # the batches not started were cancelled
+    assert all(r.status == "ok" for batch in ex.salvaged for r in batch)

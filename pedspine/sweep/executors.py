@@ -51,6 +51,8 @@ class ProcessExecutor:
     def __init__(self, workers: int | None = None):
         self.n_workers = workers or cpu_count()
         self._pool: ProcessPoolExecutor | None = None
+        #: batches that finished after an interruption (see :func:`_finish_running`)
+        self.salvaged: list[list[CaseRecord]] = []
 
     def __enter__(self) -> ProcessExecutor:
         context = multiprocessing.get_context("spawn")
@@ -63,8 +65,30 @@ class ProcessExecutor:
 
     def map_unordered(self, batches, runner) -> Iterator[list[CaseRecord]]:
         futures = [self._pool.submit(run_batch, batch, runner) for batch in batches]
-        for future in as_completed(futures):
-            yield future.result()
+        handed: set = set()
+        try:
+            for future in as_completed(futures):
+                handed.add(future)
+                yield future.result()
+        except BaseException:
+            self.salvaged = _finish_running(futures, handed)
+            raise
+
+
+def _finish_running(futures, handed: set) -> list[list[CaseRecord]]:
+    """On an interruption: cancel the batches not started, wait for the running ones and return
+    their records (not yet handed out), so that what they finish is written, not dropped."""
+    for f in futures:
+        f.cancel()
+    out = []
+    for f in futures:
+        if f in handed or f.cancelled():
+            continue
+        try:
+            out.append(f.result())
+        except BaseException:  # a worker killed with the pool: nothing to keep
+            continue
+    return out
 
 
 def import_distributed():

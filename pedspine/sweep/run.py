@@ -134,6 +134,11 @@ def run_sweep(
 def _run(ex, batches, runner, buffer, bar) -> None:
     """Run the batches on the executor; write what finished also when interrupted."""
     with buffer:
-        for records in ex.map_unordered(batches, runner):
-            buffer.add(records)
-            bar.update(len(records))
+        try:
+            for records in ex.map_unordered(batches, runner):
+                buffer.add(records)
+                bar.update(len(records))
+        except BaseException:
+            for records in getattr(ex, "salvaged", ()):  # batches that finished meanwhile
+                buffer.add(records)
+            raise
