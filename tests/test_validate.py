@@ -133,9 +133,16 @@ def test_the_report_is_regenerated_and_holds_every_figure_and_table_it_names(
     assert "not available to us" in html and "Python " in html
     ldc_rows = pd.read_csv(out / "tables" / "ldc.csv")
     assert ldc_rows.empty == ("11" not in models)
-    # a second run reuses every finished model
+    # a second run reuses every finished model, and the figures drawn from the same tables
+    drawn = {p.name: p.stat().st_mtime_ns for p in (out / "figures").glob("*.png")}
     assert main(["validate", "--models", models, "--out", str(out), "--no-progress"]) == 0
     assert "reused 2 finished models" in capsys.readouterr().out
+    kept = {p.name: p.stat().st_mtime_ns for p in (out / "figures").glob("*.png")}
+    assert kept == drawn, "figures redrawn from unchanged tables"
+    again = (out / "report.html").read_text(encoding="utf-8")  # rewritten, with the kept figures
+    assert _named(again, "fig") == list(FIGURES) and again.count("data:image/png;base64,") == len(
+        FIGURES
+    )
 
 
 def test_readme_main_job_is_validate_on_the_shipped_files_alone():

@@ -15,6 +15,7 @@ import time
 from importlib import metadata
 from pathlib import Path
 
+from . import figure_cache
 from .figures import FIGURES
 
 #: the columns of the in vivo comparison the report shows (all of them: tables/in_vivo.csv)
@@ -80,17 +81,21 @@ def _img(path: Path) -> str:
 
 
 def write_figures(tables, fig_dir: Path) -> dict[str, Path]:
-    """Write every figure of :data:`FIGURES` as PNG; stem -> path."""
+    """Write every figure of :data:`FIGURES` as PNG; stem -> path. Figures already drawn from
+    the same tables by the same code are kept (:mod:`.figure_cache`)."""
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    out = {stem: fig_dir / f"{stem}.png" for stem in FIGURES}
+    digest = figure_cache.inputs_digest(tables)
+    if figure_cache.up_to_date(fig_dir, digest, out):
+        return out
     import matplotlib.pyplot as plt
 
-    fig_dir.mkdir(parents=True, exist_ok=True)
-    out = {}
+    (fig_dir / figure_cache.DIGEST_FILE).unlink(missing_ok=True)
     for stem, (make, _) in FIGURES.items():
         fig = make(tables)
-        path = fig_dir / f"{stem}.png"
-        fig.savefig(path, dpi=110)
+        fig.savefig(out[stem], dpi=110)
         plt.close(fig)
-        out[stem] = path
+    figure_cache.record(fig_dir, digest, out)
     return out
 
 
