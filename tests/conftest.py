@@ -4,6 +4,7 @@ once per session."""
 from __future__ import annotations
 
 import importlib.util
+import os
 from pathlib import Path
 
 import pytest
@@ -41,6 +42,20 @@ def imported(tmp_path_factory):
         return cache[name]
 
     return get
+
+
+#: ``-n auto`` (pyproject.toml's addopts) starts at most this many workers: each holds its own
+#: models and OpenSim peers (about 0.5-1 GB), and the suite's longest file bounds the gain
+MAX_WORKERS = 8
+
+
+def pytest_xdist_auto_num_workers(config):
+    """One pytest-xdist worker per core this process may run on (not psutil's physical count,
+    which is 1 on some 2-vCPU machines), at most :data:`MAX_WORKERS`."""
+    usable = (
+        os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else range(os.cpu_count() or 1)
+    )
+    return max(1, min(len(usable), MAX_WORKERS))
 
 
 requires_opensim = pytest.mark.skipif(not HAVE_OPENSIM, reason=OPENSIM_REASON)
