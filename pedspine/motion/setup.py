@@ -1,4 +1,4 @@
-"""OpenSim tool set-up files: InverseDynamicsTool and InverseKinematicsTool (.xml).
+"""OpenSim tool set-up files: InverseDynamicsTool, InverseKinematicsTool and ScaleTool (.xml).
 
 Paths in a set-up are relative to the set-up file's folder, as OpenSim resolves them (it changes
 into that folder while it runs a tool). Empty fields are ``None``.
@@ -164,4 +164,150 @@ def read_ik_setup(path: str | Path) -> InverseKinematicsSetup:
         _float(path, el, "constraint_weight", math.inf),
         _text(el, "output_motion_file") or "ik.mot",
         path,
+    )
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """A ModelScaler measurement: the mean ratio of experimental to model distances of its
+    marker pairs scales the named bodies along the named axes (0, 1, 2 for X, Y, Z)."""
+
+    name: str
+    marker_pairs: tuple[tuple[str, str], ...]
+    body_axes: tuple[tuple[str, tuple[int, ...]], ...]
+
+
+@dataclass(frozen=True)
+class ScaleSetup:
+    """A ScaleTool set-up (paths resolved against its folder; ``None``: not given).
+
+    Attributes:
+        mass_kg: the subject's mass (the scaled model's total mass; <= 0: not imposed).
+        scaling_order: ``"measurements"`` / ``"manualScale"`` in the order applied.
+        manual_scales: body -> (sx, sy, sz) of the applied manual Scales.
+        scale_time_range_s / placer_time_range_s: the ModelScaler's and MarkerPlacer's ranges.
+        placer_marker_weights / placer_coordinate_tasks: the MarkerPlacer's IKTaskSet.
+    """
+
+    name: str
+    mass_kg: float
+    model_file: Path | None
+    marker_set_file: Path | None
+    scaler_apply: bool
+    scaling_order: tuple[str, ...]
+    measurements: tuple[Measurement, ...]
+    manual_scales: dict[str, tuple[float, float, float]]
+    scale_marker_file: Path | None
+    scale_time_range_s: tuple[float, float]
+    preserve_mass_distribution: bool
+    scaled_model_file: Path | None
+    scale_file: Path | None
+    placer_apply: bool
+    placer_marker_weights: dict[str, float]
+    placer_coordinate_tasks: tuple[CoordinateTask, ...]
+    placer_marker_file: Path | None
+    placer_coordinate_file: Path | None
+    placer_time_range_s: tuple[float, float]
+    placer_motion_file: Path | None
+    placed_model_file: Path | None
+    path: Path
+
+
+AXES = {"X": 0, "Y": 1, "Z": 2}
+
+
+def _measurement(path: Path, el: ET.Element) -> Measurement:
+    pairs = []
+    for p in el.iter("MarkerPair"):
+        names = _text(p, "markers").split()
+        if len(names) != 2:
+            raise MotionFileError(
+                path, f"MarkerPair of measurement {el.get('name')!r}", "two marker names"
+            )
+        pairs.append((names[0], names[1]))
+    bodies = []
+    for b in el.iter("BodyScale"):
+        axes = _text(b, "axes").split()
+        if not axes or any(a not in AXES for a in axes):
+            raise MotionFileError(
+                path, f"<axes> of BodyScale {b.get('name')!r}", "axes among X Y Z"
+            )
+        bodies.append((b.get("name", ""), tuple(AXES[a] for a in axes)))
+    return Measurement(el.get("name", ""), tuple(pairs), tuple(bodies))
+
+
+def _manual_scales(path: Path, el: ET.Element | None) -> dict[str, tuple[float, float, float]]:
+    out: dict[str, tuple[float, float, float]] = {}
+    for s in el.iter("Scale") if el is not None else []:
+        if not _applies(s):
+            continue
+        try:
+            sx, sy, sz = (float(v) for v in _text(s, "scales").split())
+        except ValueError:
+            raise MotionFileError(
+                path, f"<scales> of segment {_text(s, 'segment')!r}", "three numbers"
+            ) from None
+        out[_text(s, "segment")] = (sx, sy, sz)
+    return out
+
+
+def _task_set(path: Path, el: ET.Element | None):
+    markers, coords = {}, []
+    for t in el.iter("IKMarkerTask") if el is not None else []:
+        if _applies(t):
+            markers[t.get("name", "")] = _float(path, t, "weight", 1.0)
+    for t in el.iter("IKCoordinateTask") if el is not None else []:
+        if _applies(t):
+            kind = _text(t, "value_type") or "default_value"
+            weight, value = _float(path, t, "weight", 1.0), _float(path, t, "value", 0.0)
+            coords.append(CoordinateTask(t.get("name", ""), weight, kind, value))
+    return markers, tuple(coords)
+
+
+def read_scale_setup(path: str | Path) -> ScaleSetup:
+    """Read a ScaleTool set-up (GenericModelMaker, ModelScaler, MarkerPlacer); measurements,
+    manual scales and tasks with ``apply`` false are left out."""
+    path = Path(path)
+    el = _root(path, "ScaleTool")
+    maker = el.find("GenericModelMaker")
+    scaler = el.find("ModelScaler")
+    placer = el.find("MarkerPlacer")
+    empty = ET.Element("none")
+    maker = empty if maker is None else maker
+    scaler = empty if scaler is None else scaler
+    placer = empty if placer is None else placer
+    order = tuple(_text(scaler, "scaling_order").split())
+    for step in order:
+        if step not in ("measurements", "manualScale"):
+            raise MotionFileError(
+                path, f"scaling_order {step!r}", "'measurements' and/or 'manualScale'"
+            )
+    measurements = tuple(
+        _measurement(path, m) for m in scaler.iter("Measurement") if _applies(m)
+    )
+    weights, tasks = _task_set(path, placer.find("IKTaskSet"))
+    return ScaleSetup(
+        name=el.get("name", ""),
+        mass_kg=_float(path, el, "mass", -1.0),
+        model_file=_file(path, maker, "model_file"),
+        marker_set_file=_file(path, maker, "marker_set_file"),
+        scaler_apply=scaler is not empty and _applies(scaler),
+        scaling_order=order,
+        measurements=measurements,
+        manual_scales=_manual_scales(path, scaler.find("ScaleSet")),
+        scale_marker_file=_file(path, scaler, "marker_file"),
+        scale_time_range_s=_time_range(path, scaler),
+        preserve_mass_distribution=(_text(scaler, "preserve_mass_distribution") or "false").lower()
+        == "true",
+        scaled_model_file=_file(path, scaler, "output_model_file"),
+        scale_file=_file(path, scaler, "output_scale_file"),
+        placer_apply=placer is not empty and _applies(placer),
+        placer_marker_weights=weights,
+        placer_coordinate_tasks=tasks,
+        placer_marker_file=_file(path, placer, "marker_file"),
+        placer_coordinate_file=_file(path, placer, "coordinate_file"),
+        placer_time_range_s=_time_range(path, placer),
+        placer_motion_file=_file(path, placer, "output_motion_file"),
+        placed_model_file=_file(path, placer, "output_model_file"),
+        path=path,
     )
