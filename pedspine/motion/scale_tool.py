@@ -152,9 +152,7 @@ def scaled_masses_kg(
 ) -> dict[str, float]:
     """Body masses after scaling, as ``Model::scale``: times s**3 unless the distribution is
     preserved, then all times one factor so that the total is ``mass_kg`` (if > 0)."""
-    masses = {
-        n: b.mass_kg * (1.0 if preserve else factors[n] ** 3) for n, b in osim.bodies.items()
-    }
+    masses = {n: b.mass_kg * (1.0 if preserve else factors[n] ** 3) for n, b in osim.bodies.items()}
     total = sum(masses.values())
     if mass_kg > 0 and total > 0:
         masses = {n: m * mass_kg / total for n, m in masses.items()}
@@ -236,8 +234,9 @@ def placer_weights(model: Model, setup: ScaleSetup, trc: MarkerTrajectories) -> 
     return weights
 
 
-def static_pose(model: Model, setup: ScaleSetup, trc: MarkerTrajectories):
-    """IK of the averaged static frame with the placer's tasks. Returns (result, time range)."""
+def static_problem(model: Model, setup: ScaleSetup, trc: MarkerTrajectories):
+    """(the averaged static frame as one-frame markers, the IK set-up of the placer's tasks,
+    the narrowed time range)."""
     start, end = placer_range(setup, trc)
     frame = MarkerTrajectories(
         trc.names, np.array([start]), averaged_rows(trc, start, end)[None],
@@ -248,7 +247,38 @@ def static_pose(model: Model, setup: ScaleSetup, trc: MarkerTrajectories):
         placer_weights(model, setup, trc), setup.placer_coordinate_tasks,
         PLACER_TOLERANCE, math.inf, "static.mot", setup.path,
     )  # fmt: skip
-    return inverse_kinematics(model, ik_setup, frame, gaps="skip"), (start, end)
+    return frame, ik_setup, (start, end)
+
+
+def static_pose(model: Model, setup: ScaleSetup, trc: MarkerTrajectories):
+    """IK of the averaged static frame with the placer's tasks. Returns (result, time range)."""
+    frame, ik_setup, time_range = static_problem(model, setup, trc)
+    return inverse_kinematics(model, ik_setup, frame, gaps="skip"), time_range
+
+
+def moved_markers(
+    osim: OsimModel, model: Model, values: np.ndarray, target: dict[str, np.ndarray], fixed
+) -> tuple[OsimModel, dict[str, float]]:
+    """A copy of ``osim`` with each marker of ``target`` (ground positions, m) not in ``fixed``
+    moved there, the model at coordinate values ``values`` (model order, SI); and how far each
+    moved (m)."""
+    mult, offset, index = pin_maps(model)
+    q = model.configuration()
+    q[index] = mult * np.asarray(values) + offset
+    placements = model.body_placements(q)
+    out = copy.deepcopy(osim)
+    moved, markers = {}, []
+    for name, body, loc in out.markers:
+        x = target.get(name)
+        if name in fixed or x is None or np.isnan(x).any():
+            markers.append((name, body, loc))
+            continue
+        t = placements[body]
+        new = t[:3, :3].T @ (x - t[:3, 3])
+        moved[name] = float(np.linalg.norm(new - loc))
+        markers.append((name, body, new))
+    out.markers = markers
+    return out, moved
 
 
 def averaged_frames(trc: MarkerTrajectories, start_s: float, end_s: float) -> np.ndarray:
@@ -269,25 +299,8 @@ def place_markers(
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN markers stay where they are
         target = averaged_frames(trc, start, end)
-    mult, offset, index = pin_maps(model)
-    q = model.configuration()
-    q[index] = mult * pose.values[0] + offset
-    placements = model.body_placements(q)
-    out = copy.deepcopy(osim)
-    moved, markers = {}, []
-    for name, body, loc in out.markers:
-        if name in fixed or name not in trc.names:
-            markers.append((name, body, loc))
-            continue
-        x = target[trc.names.index(name)]
-        if np.isnan(x).any():
-            markers.append((name, body, loc))
-            continue
-        t = placements[body]
-        new = t[:3, :3].T @ (x - t[:3, 3])
-        moved[name] = float(np.linalg.norm(new - loc))
-        markers.append((name, body, new))
-    out.markers = markers
+    targets = dict(zip(trc.names, target, strict=True))
+    out, moved = moved_markers(osim, model, pose.values[0], targets, fixed)
     return out, MarkerPlacement(pose, moved)
 
 

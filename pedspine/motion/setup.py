@@ -282,9 +282,7 @@ def read_scale_setup(path: str | Path) -> ScaleSetup:
             raise MotionFileError(
                 path, f"scaling_order {step!r}", "'measurements' and/or 'manualScale'"
             )
-    measurements = tuple(
-        _measurement(path, m) for m in scaler.iter("Measurement") if _applies(m)
-    )
+    measurements = tuple(_measurement(path, m) for m in scaler.iter("Measurement") if _applies(m))
     weights, tasks = _task_set(path, placer.find("IKTaskSet"))
     return ScaleSetup(
         name=el.get("name", ""),
