@@ -328,6 +328,12 @@ def _add_validate(sub) -> None:
     p.set_defaults(func=_validate)
 
 
+def _add_motion(sub) -> None:
+    from .motion.command import add_commands
+
+    add_commands(sub)
+
+
 #: One function per subcommand, each adding its parser to the subparsers.
 SUBCOMMANDS = (
     _add_import_osim,
@@ -339,6 +345,7 @@ SUBCOMMANDS = (
     _add_tasks,
     _add_run,
     _add_validate,
+    _add_motion,
 )
 
 

@@ -95,7 +95,7 @@ def test_scale_factors_equal_opensims_run(both):
 
 
 def test_masses_and_inertias_equal_opensims(both):
-    ours, theirs, state, _ = both
+    ours, theirs, _, _ = both
     assert ours.model.total_mass_kg() == pytest.approx(72.6, rel=MASS_REL_TOL)
     for body in theirs.getBodySet():
         name = body.getName()
@@ -143,8 +143,12 @@ def _their_markers(theirs) -> dict[str, np.ndarray]:
 
 
 def test_markers_placed_at_opensims_pose_equal_opensims(both):
-    from pedspine.motion.scale_tool import averaged_frames, loaded_model, moved_markers
-    from pedspine.motion.scale_tool import placer_range
+    from pedspine.motion.scale_tool import (
+        averaged_frames,
+        loaded_model,
+        moved_markers,
+        placer_range,
+    )
     from pedspine.motion.setup import read_scale_setup
     from pedspine.motion.trc import read_trc
 

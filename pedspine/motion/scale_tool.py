@@ -18,9 +18,10 @@ semantics (opensim-core ``ScaleTool``, ``ModelScaler``, ``MarkerPlacer``):
    ``MarkerData::averageFrames``, missing samples skipped) in its body's frame.
 
 A measurement's BodyScale naming a body the model lacks is ignored, as OpenSim does (set-ups
-often name patellae). pedspine's choices: a measurement's marker missing from the model or the file, or with a gap in
-the frames averaged, is an error (OpenSim warns and skips the measurement); a body scaled by
-different factors on its axes is an error (pedspine scales bodies uniformly).
+often name patellae). pedspine's choices: a measurement's marker missing from the model or the
+file, or with a gap in the frames averaged, is an error (OpenSim warns and skips the
+measurement); a body scaled by different factors on its axes is an error (pedspine scales
+bodies uniformly).
 """
 
 from __future__ import annotations

@@ -1,0 +1,180 @@
+"""``pedspine scale|ik|id SETUP.xml``: a user's OpenSim set-up run unchanged (paths relative to
+the set-up file, as OpenSim), OpenSim's output files written (scaled model ``.osim``, scale set
+``.xml``, static pose ``.mot``, ``_ik.mot``, ``inverse_dynamics.sto``) plus a tidy CSV beside
+them (trial, time_s, quantity, name, value, unit).
+
+Everything is computed and checked before anything is written; each file is written whole or
+not at all (:func:`pedspine.outputs.write_file_atomically`). ``--out FOLDER`` writes the files
+there instead of where the set-up names them. The model is the set-up's ``model_file`` (an
+``.osim``, converted as ``pedspine import-osim`` does) unless ``--model FILE.osim`` is given.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+from ..exceptions import MotionFileError
+from ..outputs import check_writable_folder, write_file_atomically
+
+
+def read_model_file(setup_path: Path, model_file: Path | None, override: str | None):
+    """The read ``.osim`` of a set-up (or of ``--model``)."""
+    from ..osim import read_osim
+
+    path = Path(override) if override else model_file
+    if path is None or not path.is_file():
+        what = "--model" if override else "model_file"
+        raise MotionFileError(setup_path, f"{what} {str(path)!r}", "an existing .osim file")
+    return read_osim(path)
+
+
+def output_path(path: Path, out: str | None) -> Path:
+    """Where an output named by the set-up goes (``--out`` moves it, keeping its name)."""
+    target = Path(out) / path.name if out else path
+    check_writable_folder(target.parent, "output folder", target.parent, "a folder you may write")
+    return target
+
+
+def scale_set_text(scales) -> str:
+    """A ScaleSet ``.xml`` as OpenSim's ScaleTool writes ``output_scale_file``."""
+    root = ET.Element("OpenSimDocument", Version="40000")
+    objects = ET.SubElement(ET.SubElement(root, "ScaleSet", name="ScaleSet"), "objects")
+    for body, s in scales.items():
+        el = ET.SubElement(objects, "Scale")
+        ET.SubElement(el, "scales").text = " " + " ".join(f"{float(v):.12g}" for v in s)
+        ET.SubElement(el, "segment").text = body
+        ET.SubElement(el, "apply").text = "true"
+    ET.indent(root, "\t")
+    return '<?xml version="1.0" encoding="UTF-8" ?>\n' + ET.tostring(root, "unicode") + "\n"
+
+
+def write_text(path: Path, text: str) -> Path:
+    return write_file_atomically(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+
+
+def write_rows(path: Path, rows) -> Path:
+    """A tidy CSV (trial, time_s, quantity, name, value, unit), whole or not at all."""
+
+    def write(tmp: Path) -> None:
+        with tmp.open("w", newline="", encoding="utf-8") as fh:
+            w = csv.writer(fh)
+            w.writerow(["trial", "time_s", "quantity", "name", "value", "unit"])
+            w.writerows(rows)
+
+    return write_file_atomically(path, write)
+
+
+def run_scale(args: argparse.Namespace) -> int:
+    """``pedspine scale``."""
+    from ..osim.writer import write_osim
+    from .scale_tool import scale_tool
+    from .setup import read_scale_setup
+
+    setup = read_scale_setup(args.setup)
+    result = scale_tool(setup, read_model_file(setup.path, setup.model_file, args.model))
+    outputs: dict[Path, str] = {}
+    if setup.scale_file is not None:
+        outputs[output_path(setup.scale_file, args.out)] = scale_set_text(result.scales)
+    if setup.scaler_apply and setup.scaled_model_file is not None:
+        outputs[output_path(setup.scaled_model_file, args.out)] = write_osim(result.scaled_only)
+    placed = setup.placed_model_file
+    if setup.placer_apply and placed is not None:
+        outputs[output_path(placed, args.out)] = write_osim(result.osim)
+    if result.placement is not None and setup.placer_motion_file is not None:
+        from .storage import storage_text
+
+        pose = result.placement.static_pose
+        outputs[output_path(setup.placer_motion_file, args.out)] = storage_text(
+            pose.storage(result.model)
+        )
+    csv_path = output_path(setup.path.with_name(f"{setup.name or 'scale'}_scale.csv"), args.out)
+    rows = [
+        [setup.name, "", "scale_factor", b, repr(float(s[0])), "1"]
+        for b, s in result.scales.items()
+    ]
+    if result.placement is not None:
+        rows += [
+            [setup.name, "", "marker_moved", m, repr(d), "m"]
+            for m, d in result.placement.moved_m.items()
+        ]
+    for path, text in outputs.items():
+        write_text(path, text)
+    write_rows(csv_path, rows)
+    print(f"pedspine scale: {setup.name}: total mass {result.model.total_mass_kg():.3f} kg")
+    for name, f in result.measurement_factors.items():
+        print(f"  measurement {name:16s} {f:.6f}")
+    if result.placement is not None:
+        rms = float(result.placement.static_pose.marker_rms_m[0])
+        moved = len(result.placement.moved_m)
+        print(f"  static pose marker RMS {rms * 1e3:.1f} mm; markers moved: {moved}")
+    print("wrote " + ", ".join(str(p) for p in [*outputs, csv_path]))
+    return 0
+
+
+def run_ik(args: argparse.Namespace) -> int:
+    """``pedspine ik``."""
+    from .inverse_kinematics import run_ik_setup
+    from .scale_tool import loaded_model
+    from .setup import read_ik_setup
+
+    setup = read_ik_setup(args.setup)
+    model = loaded_model(read_model_file(setup.path, setup.model_file, args.model))
+    mot = output_path(setup.path.parent / setup.output_motion_file, args.out)
+    csv_path = mot.with_suffix(".csv")
+    result = run_ik_setup(setup.path, model)
+    result.write_mot(model, mot)
+    result.write_csv(csv_path, trial=setup.name)
+    print(
+        f"pedspine ik: {setup.name}: {len(result.time_s)} frames, marker RMS mean "
+        f"{result.marker_rms_m.mean() * 1e3:.2f} mm, max {result.marker_max_m.max() * 1e3:.2f} mm"
+    )
+    print(f"wrote {mot}, {csv_path}")
+    return 0
+
+
+def run_id(args: argparse.Namespace) -> int:
+    """``pedspine id``."""
+    from .inverse_dynamics import run_id_setup
+    from .scale_tool import loaded_model
+    from .setup import read_id_setup
+
+    setup = read_id_setup(args.setup)
+    model = loaded_model(read_model_file(setup.path, setup.model_file, args.model))
+    sto = output_path(setup.results_directory / setup.output_gen_force_file, args.out)
+    csv_path = sto.with_suffix(".csv")
+    result = run_id_setup(setup.path, model)
+    result.write_sto(sto)
+    result.write_csv(csv_path, trial=setup.name)
+    res = abs(result.residuals).max(axis=0) if len(result.residual_coordinates) else []
+    print(
+        f"pedspine id: {setup.name}: {len(result.time_s)} frames; largest pelvis residuals "
+        + ", ".join(f"{c} {v:.1f}" for c, v in zip(result.residual_coordinates, res, strict=True))
+    )
+    print(f"wrote {sto}, {csv_path}")
+    return 0
+
+
+COMMANDS = {
+    "scale": (run_scale, "ScaleTool", "the scaled model (.osim), the scale set and static pose"),
+    "ik": (run_ik, "InverseKinematicsTool", "the _ik.mot"),
+    "id": (run_id, "InverseDynamicsTool", "inverse_dynamics.sto"),
+}
+
+
+def add_commands(sub) -> None:
+    """Register ``scale``, ``ik`` and ``id``."""
+    for name, (func, tool, writes) in COMMANDS.items():
+        p = sub.add_parser(
+            name,
+            help=f"run an OpenSim {tool} set-up (.xml) unchanged",
+            description=f"Run an OpenSim {tool} set-up file as OpenSim would (paths relative "
+            f"to it) and write {writes} where it says, plus a tidy CSV. Nothing is written "
+            "unless the whole run succeeds.",
+        )
+        p.add_argument("setup", help=f"the {tool} set-up .xml")
+        p.add_argument("--model", default=None, help="an .osim to use instead of the set-up's")
+        p.add_argument("--out", default=None, help="write the outputs in this folder instead")
+        p.set_defaults(func=func)

@@ -1,0 +1,103 @@
+"""``pedspine scale|ik|id SETUP.xml``: OpenSim's example set-ups run unchanged from a folder
+laid out as OpenSim's pipeline (paths relative to the set-up), OpenSim's files and a tidy CSV
+written; bad input one line, exit 2, nothing written."""
+
+from __future__ import annotations
+
+import csv
+import shutil
+
+import numpy as np
+import pytest
+from conftest import HAVE_OPENSIM, OPENSIM_REASON, source_model
+from motion_data import DATA, GRF, GRF_XML, ID_SETUP, IK_SETUP, REFERENCE_IK, TRC
+
+from pedspine.cli import main
+
+SCALE_FILES = ("subject01_Setup_Scale.xml", "gait2354_Scale_MarkerSet.xml", "subject01_static.trc")
+MASS_REL_TOL = 1e-9
+
+
+@pytest.fixture
+def pipeline(tmp_path):
+    """A folder as OpenSim's Gait2354 pipeline: the generic model beside the set-ups."""
+    shutil.copy(source_model("gait2354_simbody"), tmp_path / "gait2354_simbody.osim")
+    for f in (*SCALE_FILES, IK_SETUP.name, ID_SETUP.name):
+        shutil.copy(DATA / f, tmp_path / f)
+    for f in (TRC, GRF, GRF_XML, REFERENCE_IK):
+        shutil.copy(f, tmp_path / f.name)
+    return tmp_path
+
+
+def _rows(path):
+    with path.open(newline="", encoding="utf-8") as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_scale_ik_id_run_the_pipeline(pipeline, capsys):
+    from pedspine.motion.storage import read_storage
+
+    assert main(["scale", str(pipeline / "subject01_Setup_Scale.xml")]) == 0
+    for name in (
+        "subject01_scaleSet_applied.xml",
+        "subject01_scaledOnly.osim",
+        "subject01_simbody.osim",
+        "subject01_static_output.mot",
+    ):
+        assert (pipeline / name).is_file(), f"pedspine scale did not write {name}"
+    rows = _rows(pipeline / "subject01_scale.csv")
+    factors = {r["name"]: float(r["value"]) for r in rows if r["quantity"] == "scale_factor"}
+    assert factors["pelvis"] == pytest.approx(1.02458, abs=1e-5)  # OpenSim's OutputReference
+    # the IK set-up names the model the scale set-up wrote
+    assert main(["ik", str(pipeline / IK_SETUP.name)]) == 0
+    ik = read_storage(pipeline / "subject01_walk1_ik.mot")
+    assert ik.values.shape[0] == 73
+    assert {r["quantity"] for r in _rows(pipeline / "subject01_walk1_ik.csv")} == {
+        "coordinate", "marker_error",
+    }  # fmt: skip
+    assert main(["id", str(pipeline / ID_SETUP.name)]) == 0
+    sto = read_storage(pipeline / "ResultsInverseDynamics" / "inverse_dynamics.sto")
+    assert np.isfinite(sto.values).all() and sto.values.shape[1] == 23
+    assert "pedspine id" in capsys.readouterr().out
+
+
+@pytest.mark.skipif(not HAVE_OPENSIM, reason=OPENSIM_REASON)
+def test_scaled_model_file_loads_in_opensim_with_its_mass(pipeline):
+    from pedspine.osim.peer import import_opensim
+
+    assert main(["scale", str(pipeline / "subject01_Setup_Scale.xml")]) == 0
+    osim = import_opensim()
+    model = osim.Model(str(pipeline / "subject01_simbody.osim"))
+    state = model.initSystem()
+    assert model.getTotalMass(state) == pytest.approx(72.6, rel=MASS_REL_TOL)
+    assert model.getMarkerSet().getSize() == 39
+
+
+def test_setup_marker_missing_from_the_model_is_one_line_and_nothing_written(pipeline, capsys):
+    setup = pipeline / "subject01_Setup_Scale.xml"
+    setup.write_text(setup.read_text().replace("V.Sacral Top.Head", "V.Sacral Top.Hed"))
+    before = set(pipeline.iterdir())
+    assert main(["scale", str(setup)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "'Top.Hed'" in err and "Top.Head" in err, err
+    assert set(pipeline.iterdir()) == before
+
+
+def test_time_range_outside_the_static_trial_is_one_line(pipeline, capsys):
+    setup = pipeline / "subject01_Setup_Scale.xml"
+    text = setup.read_text()
+    start = text.index("<time_range>", text.index("<MarkerPlacer"))
+    end = text.index("</time_range>", start)
+    setup.write_text(text[:start] + "<time_range> 20 21 " + text[end:])
+    before = set(pipeline.iterdir())
+    assert main(["scale", str(setup)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "time_range 20-21 s" in err, err
+    assert set(pipeline.iterdir()) == before
+
+
+def test_missing_model_file_is_one_line(pipeline, capsys):
+    (pipeline / "gait2354_simbody.osim").unlink()
+    assert main(["scale", str(pipeline / "subject01_Setup_Scale.xml")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "gait2354_simbody.osim" in err, err
