@@ -134,6 +134,52 @@ def check_bodies(model: Model, loads: ExternalLoads) -> None:
                 )
 
 
+@dataclass(frozen=True)
+class MotionFrames:
+    """A motion prepared as OpenSim's tools prepare it: the frames solved, the coordinates
+    filtered and differentiated there (model order, SI), the external forces sampled there.
+
+    Attributes:
+        time_s: (n_frames,) times.
+        values, speeds, accelerations: (n_frames, n_coordinates).
+        applied: the external forces, sampled at ``time_s``.
+    """
+
+    time_s: np.ndarray
+    values: np.ndarray
+    speeds: np.ndarray
+    accelerations: np.ndarray
+    applied: list[AppliedForce]
+
+
+def motion_frames(
+    model: Model,
+    coordinates: Storage,
+    *,
+    external_loads: ExternalLoads | None = None,
+    load_data_storage: Storage | None = None,
+    time_range_s: tuple[float, float] = (-np.inf, np.inf),
+    lowpass_cutoff_hz: float = -1.0,
+) -> MotionFrames:
+    """The frames of a motion, filtered, differentiated and loaded (see
+    :func:`inverse_dynamics_of_motion`; the same checks)."""
+    start, end = time_range_s
+    first, last = float(coordinates.time_s[0]), float(coordinates.time_s[-1])
+    if start > last or end < first or start > end:
+        coordinates.check_time_range(start, end)
+    values = coordinate_table(model, coordinates)
+    t, filtered = opensim_filtered(coordinates.time_s, values, lowpass_cutoff_hz)
+    times = t[frame_window(t, start, end)]
+    applied: list[AppliedForce] = []
+    if external_loads is not None:
+        check_bodies(model, external_loads)
+        data = load_data_storage if load_data_storage is not None else load_data(external_loads)
+        applied = evaluate_loads(external_loads, data, times)
+    spline = quintic_spline(t, filtered)
+    q, qd, qdd = spline(times), spline.derivative(1)(times), spline.derivative(2)(times)
+    return MotionFrames(times, q, qd, qdd, applied)
+
+
 def inverse_dynamics_of_motion(
     model: Model,
     coordinates: Storage,
@@ -156,34 +202,24 @@ def inverse_dynamics_of_motion(
         MotionFileError: a time range outside the data, an identifier that does not select
             three columns of the load data, a body the model does not have.
     """
-    start, end = time_range_s
-    first, last = float(coordinates.time_s[0]), float(coordinates.time_s[-1])
-    if start > last or end < first or start > end:
-        coordinates.check_time_range(start, end)
-    values = coordinate_table(model, coordinates)
-    t, filtered = opensim_filtered(coordinates.time_s, values, lowpass_cutoff_hz)
-    times = t[frame_window(t, start, end)]
-    applied: list[AppliedForce] = []
-    if external_loads is not None:
-        check_bodies(model, external_loads)
-        data = load_data_storage if load_data_storage is not None else load_data(external_loads)
-        applied = evaluate_loads(external_loads, data, times)
-    spline = quintic_spline(t, filtered)
-    q, qd, qdd = spline(times), spline.derivative(1)(times), spline.derivative(2)(times)
+    m = motion_frames(
+        model, coordinates, external_loads=external_loads, load_data_storage=load_data_storage,
+        time_range_s=time_range_s, lowpass_cutoff_hz=lowpass_cutoff_hz,
+    )  # fmt: skip
     data_pin = model.pin_model.createData()
-    forces = np.empty((len(times), model.n_coordinates))
-    for k in range(len(times)):
+    forces = np.empty((len(m.time_s), model.n_coordinates))
+    for k in range(len(m.time_s)):
         frame = Frame(
             model,
-            pin_configuration(model, q[k]),
-            velocity=qd[k],
-            acceleration=qdd[k],
+            pin_configuration(model, m.values[k]),
+            velocity=m.speeds[k],
+            acceleration=m.accelerations[k],
             data=data_pin,
         )
-        forces[k] = generalized_forces(frame, frame_loads(frame, applied, k)).forces
+        forces[k] = generalized_forces(frame, frame_loads(frame, m.applied, k)).forces
     coords = model.independent_coordinates
     motions = tuple(model.coordinate(c).motion for c in coords)
-    return InverseDynamicsResult(times, coords, forces, motions, root_coordinates(model))
+    return InverseDynamicsResult(m.time_s, coords, forces, motions, root_coordinates(model))
 
 
 def run_id_setup(
