@@ -77,3 +77,53 @@ def opensim_id(folder: Path) -> Path:
     tool.setModel(model)
     tool.run()
     return folder / "id_results" / "inverse_dynamics.sto"
+
+
+def reserve_force_set(folder: Path, coordinates, optimal_force: float = 1.0) -> Path:
+    """A ForceSet file of CoordinateActuators (unbounded control) on ``coordinates``, as
+    pedspine's default reserves."""
+    items = "".join(
+        f'<CoordinateActuator name="reserve_{c}"><coordinate>{c}</coordinate>'
+        f"<optimal_force>{optimal_force!r}</optimal_force><min_control>-1e12</min_control>"
+        "<max_control>1e12</max_control></CoordinateActuator>"
+        for c in coordinates
+    )
+    path = folder / "reserves.xml"
+    path.write_text(
+        f'<?xml version="1.0"?><OpenSimDocument Version="40000"><ForceSet name="reserves">'
+        f"<objects>{items}</objects></ForceSet></OpenSimDocument>"
+    )
+    return path
+
+
+def opensim_so(
+    folder: Path, coordinates, time_range: tuple[float, float], *, physiology: bool = True
+):
+    """OpenSim's AnalyzeTool + StaticOptimization on the linearised model (in ``folder``, see
+    :func:`opensim_folder`) with OpenSim's reference IK, the ground reactions, 6 Hz low-pass
+    and reserves on ``coordinates``. Returns the activation Storage read by pedspine."""
+    from pedspine.motion.storage import read_storage
+    from pedspine.osim.peer import import_opensim
+
+    osim = import_opensim()
+    reserves = reserve_force_set(folder, coordinates)
+    setup = folder / "setup_so.xml"
+    setup.write_text(f"""<?xml version="1.0"?><OpenSimDocument Version="40000">
+<AnalyzeTool name="so"><model_file>{LINEARISED}</model_file>
+<replace_force_set>false</replace_force_set><force_set_files>{reserves.name}</force_set_files>
+<results_directory>so_results</results_directory><output_precision>12</output_precision>
+<initial_time>{time_range[0]!r}</initial_time><final_time>{time_range[1]!r}</final_time>
+<AnalysisSet name="Analyses"><objects><StaticOptimization name="StaticOptimization">
+<on>true</on><start_time>{time_range[0]!r}</start_time><end_time>{time_range[1]!r}</end_time>
+<step_interval>1</step_interval><in_degrees>true</in_degrees>
+<use_model_force_set>true</use_model_force_set><activation_exponent>2</activation_exponent>
+<use_muscle_physiology>{str(physiology).lower()}</use_muscle_physiology>
+<optimizer_convergence_criterion>1e-08</optimizer_convergence_criterion>
+<optimizer_max_iterations>1000</optimizer_max_iterations>
+</StaticOptimization></objects></AnalysisSet>
+<external_loads_file>{GRF_XML.name}</external_loads_file>
+<coordinates_file>{REFERENCE_IK.name}</coordinates_file>
+<lowpass_cutoff_frequency_for_coordinates>6</lowpass_cutoff_frequency_for_coordinates>
+</AnalyzeTool></OpenSimDocument>""")
+    osim.AnalyzeTool(str(setup)).run()
+    return read_storage(folder / "so_results" / "so_StaticOptimization_activation.sto")
