@@ -77,3 +77,30 @@ def place_marker_set(model: OsimModel, markers, source: str | Path = "<markers>"
         placed[m.name] = (m.name, m.body, np.array(m.location_m, dtype=float))
     out.markers = list(placed.values())
     return out
+
+
+def with_markers(model, markers) -> object:
+    """A copy of a pedspine :class:`~pedspine.model.Model` whose markers are ``markers``
+    ((name, body, location in the body's frame, m) tuples)."""
+    import dataclasses
+
+    from ..sidecar import MarkerSpec as SidecarMarker
+
+    specs = tuple(SidecarMarker(n, b, np.array(loc, dtype=float)) for n, b, loc in markers)
+    sidecar = dataclasses.replace(model.sidecar, markers=specs)
+    return dataclasses.replace(model, sidecar=sidecar)
+
+
+def place_marker_set_on_model(model, markers, source: str | Path = "<markers>"):
+    """A copy of a pedspine model with a MarkerSet's markers (MarkerSpec) replacing those of
+    the same name and the others added (MotionFileError for a body the model lacks)."""
+    bodies = list(model.bodies)
+    placed = {m.name: (m.name, m.link, m.location_m) for m in model.sidecar.markers}
+    for m in markers:
+        if m.body not in bodies:
+            raise MotionFileError(
+                source, f"body {m.body!r} of marker {m.name!r}",
+                f"a body of model {model.name!r}", close_names(m.body, bodies),
+            )  # fmt: skip
+        placed[m.name] = (m.name, m.body, np.array(m.location_m, dtype=float))
+    return with_markers(model, list(placed.values()))

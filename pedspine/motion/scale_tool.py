@@ -257,28 +257,35 @@ def static_pose(model: Model, setup: ScaleSetup, trc: MarkerTrajectories):
     return inverse_kinematics(model, ik_setup, frame, gaps="skip"), time_range
 
 
-def moved_markers(
-    osim: OsimModel, model: Model, values: np.ndarray, target: dict[str, np.ndarray], fixed
-) -> tuple[OsimModel, dict[str, float]]:
-    """A copy of ``osim`` with each marker of ``target`` (ground positions, m) not in ``fixed``
-    moved there, the model at coordinate values ``values`` (model order, SI); and how far each
-    moved (m)."""
+def moved_locations(
+    markers, model: Model, values: np.ndarray, target: dict[str, np.ndarray], fixed
+) -> tuple[list[tuple[str, str, np.ndarray]], dict[str, float]]:
+    """``markers`` ((name, body, location in the body, m) tuples) with each marker of
+    ``target`` (ground positions, m) not in ``fixed`` moved there, the model at coordinate
+    values ``values`` (model order, SI); and how far each moved (m)."""
     mult, offset, index = pin_maps(model)
     q = model.configuration()
     q[index] = mult * np.asarray(values) + offset
     placements = model.body_placements(q)
-    out = copy.deepcopy(osim)
-    moved, markers = {}, []
-    for name, body, loc in out.markers:
+    moved, out = {}, []
+    for name, body, loc in markers:
         x = target.get(name)
         if name in fixed or x is None or np.isnan(x).any():
-            markers.append((name, body, loc))
+            out.append((name, body, loc))
             continue
         t = placements[body]
         new = t[:3, :3].T @ (x - t[:3, 3])
         moved[name] = float(np.linalg.norm(new - loc))
-        markers.append((name, body, new))
-    out.markers = markers
+        out.append((name, body, new))
+    return out, moved
+
+
+def moved_markers(
+    osim: OsimModel, model: Model, values: np.ndarray, target: dict[str, np.ndarray], fixed
+) -> tuple[OsimModel, dict[str, float]]:
+    """A copy of ``osim`` with its markers moved as :func:`moved_locations` moves them."""
+    out = copy.deepcopy(osim)
+    out.markers, moved = moved_locations(out.markers, model, values, target, fixed)
     return out, moved
 
 
@@ -290,19 +297,38 @@ def averaged_frames(trc: MarkerTrajectories, start_s: float, end_s: float) -> np
         return np.nanmean(block, axis=0) if len(block) else block.sum(axis=0)
 
 
-def place_markers(
-    osim: OsimModel, model: Model, setup: ScaleSetup, trc: MarkerTrajectories, fixed: set[str]
-) -> tuple[OsimModel, MarkerPlacement]:
-    """The static pose fit, then the markers not ``fixed`` moved onto the measured ones."""
+def static_targets(model: Model, setup: ScaleSetup, trc: MarkerTrajectories):
+    """(the static pose fit, marker -> averaged measured position) of the MarkerPlacer."""
     import warnings
 
     pose, (start, end) = static_pose(model, setup, trc)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN markers stay where they are
         target = averaged_frames(trc, start, end)
-    targets = dict(zip(trc.names, target, strict=True))
+    return pose, dict(zip(trc.names, target, strict=True))
+
+
+def place_markers(
+    osim: OsimModel, model: Model, setup: ScaleSetup, trc: MarkerTrajectories, fixed: set[str]
+) -> tuple[OsimModel, MarkerPlacement]:
+    """The static pose fit, then the markers not ``fixed`` moved onto the measured ones."""
+    pose, targets = static_targets(model, setup, trc)
     out, moved = moved_markers(osim, model, pose.values[0], targets, fixed)
     return out, MarkerPlacement(pose, moved)
+
+
+def place_markers_on_model(
+    model: Model, setup: ScaleSetup, fixed: set[str] = frozenset()
+) -> tuple[Model, MarkerPlacement]:
+    """The set-up's MarkerPlacer on a pedspine model (e.g. ``pedspine.load_model(sex, age,
+    height_m=, mass_kg=)``, already at the subject's size: no ModelScaler step)."""
+    from .marker_set import with_markers
+
+    trc = _marker_file(setup, setup.placer_marker_file, "MarkerPlacer")
+    pose, targets = static_targets(model, setup, trc)
+    markers = [(m.name, m.link, m.location_m) for m in model.sidecar.markers]
+    placed, moved = moved_locations(markers, model, pose.values[0], targets, fixed)
+    return with_markers(model, placed), MarkerPlacement(pose, moved)
 
 
 @dataclass(frozen=True)
