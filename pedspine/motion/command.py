@@ -16,6 +16,8 @@ import csv
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+import numpy as np
+
 from ..exceptions import MotionFileError
 from ..outputs import check_writable_folder, write_file_atomically
 
@@ -157,6 +159,33 @@ def run_id(args: argparse.Namespace) -> int:
     return 0
 
 
+def run_trial_command(args: argparse.Namespace) -> int:
+    """``pedspine trial``."""
+    from .trial import read_trial, run_trial, write_trial
+
+    spec = read_trial(args.trial)
+    if args.out:
+        import dataclasses
+
+        spec = dataclasses.replace(spec, folder=Path(args.out))
+    check_writable_folder(spec.folder, "output folder", spec.folder, "a folder you may write")
+    result = run_trial(spec)
+    written = write_trial(result)
+    so = result.so
+    print(
+        f"pedspine trial: {spec.name}: model {result.model.name!r}, {len(result.ik.time_s)} "
+        f"frames; marker RMS mean {result.ik.marker_rms_m.mean() * 1e3:.1f} mm; "
+        f"static optimisation warnings in {len(so.warnings)} of {len(so.results)} frames"
+    )
+    if so.levels:
+        peak = so.spinal("compression_N").max(axis=0)
+        worst = int(np.argmax(peak))
+        print(f"  largest compression {peak[worst]:.0f} N at {so.levels[worst]}")
+    print("  seconds: " + ", ".join(f"{k} {v:.2f}" for k, v in result.seconds.items()))
+    print(f"wrote {len(written)} files in {spec.folder}")
+    return 0
+
+
 COMMANDS = {
     "scale": (run_scale, "ScaleTool", "the scaled model (.osim), the scale set and static pose"),
     "ik": (run_ik, "InverseKinematicsTool", "the _ik.mot"),
@@ -178,3 +207,14 @@ def add_commands(sub) -> None:
         p.add_argument("--model", default=None, help="an .osim to use instead of the set-up's")
         p.add_argument("--out", default=None, help="write the outputs in this folder instead")
         p.set_defaults(func=func)
+    p = sub.add_parser(
+        "trial",
+        help="a whole trial from a trial.toml: scale, IK, ID, static optimisation, spinal loads",
+        description="Run every step of a trial described by a TOML file (docs/motion.md): "
+        "optional ScaleTool, inverse kinematics, inverse dynamics with the ground reactions, "
+        "static optimisation of every frame and the intervertebral loads; write OpenSim's files, "
+        "a tidy CSV and an HTML page of plots. Nothing is written unless every step succeeds.",
+    )
+    p.add_argument("trial", help="the trial .toml")
+    p.add_argument("--out", default=None, help="output folder (default: the file's [output])")
+    p.set_defaults(func=run_trial_command)
