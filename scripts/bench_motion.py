@@ -7,8 +7,14 @@ inputs (the pipeline's IK set-up over the whole trial, 0-2.5 s, 151 frames; its 
 the ground reactions). Timed: the tool's run, reading its input files included, model loading
 excluded on both sides. Prints the median of ``--repeat`` runs and the speed ratio.
 
-Target (issue 20): IK of the 151-frame walk at least 20x faster than OpenSim's
-InverseKinematicsTool.
+Then the whole trial as ``pedspine trial`` runs it (pedspine.motion.trial.run_trial): the
+ScaleTool on the generic Gait2354 (subject01_Setup_Scale.xml), IK of all 151 frames, ID with
+the ground reactions and static optimisation of every frame, beside OpenSim's ScaleTool, IK and
+ID tools and its StaticOptimization (AnalyzeTool) timed on a few frames (its per-frame time
+times the frame count is printed as an estimate, marked so).
+
+Targets (issue 20): IK of the 151-frame walk at least 20x faster than OpenSim's
+InverseKinematicsTool; the whole trial on a pediatric model in under 5 s on one core.
 
     python scripts/bench_motion.py [--repeat N]
 """
@@ -96,6 +102,62 @@ def time_pedspine(model, repeat: int) -> tuple[float, float, int]:
     return statistics.median(ik), statistics.median(idt), n
 
 
+#: the whole trial but its first and last frames: OpenSim's filter resamples the uneven .trc
+#: times, and a first frame at -0.002 s would precede the force plates' data
+TRIAL_S = (0.05, 2.45)
+SO_FRAMES_S = (0.8, 0.9)  # OpenSim's static optimisation timed on these 7 frames
+WHOLE_TRIAL_TARGET_S = 5.0
+
+
+def time_whole_trial(folder: Path) -> tuple[float, dict[str, float], int]:
+    """(seconds, seconds per step, frames) of pedspine's whole Gait2354 trial (scaled)."""
+    from pedspine.motion.trial import TrialSpec, run_trial
+
+    spec = TrialSpec(
+        "subject01_walk1", {"osim": REPO / "urdf" / "sources" / "gait2354_simbody.osim"},
+        DATA / "subject01_walk1.trc", None, DATA / "subject01_walk1_grf.xml",
+        DATA / "subject01_Setup_Scale.xml", DATA / "subject01_Setup_IK.xml", TRIAL_S,
+        {}, 6.0, folder / "trial", folder / "trial.toml",
+    )  # fmt: skip
+    t0 = time.perf_counter()
+    result = run_trial(spec)
+    return time.perf_counter() - t0, result.seconds, len(result.ik.time_s)
+
+
+def time_opensim_scale_and_so(folder: Path) -> tuple[float, float, int]:
+    """(ScaleTool seconds, StaticOptimization seconds, its frames) of OpenSim."""
+    sys.path.insert(0, str(REPO / "tests"))
+    import motion_data
+    from test_osim_vs_opensim import linearise
+
+    from pedspine.osim import import_osim
+    from pedspine.osim.peer import import_opensim
+
+    osim = import_opensim()
+    scale = folder / "scale"
+    source = REPO / "urdf" / "sources" / "gait2354_simbody.osim"
+    import json
+
+    report = json.loads(import_osim(source, scale / "import").report_path.read_text())
+    linearise(source, report, scale / "gait2354_simbody.osim")
+    for name in (
+        "subject01_Setup_Scale.xml",
+        "gait2354_Scale_MarkerSet.xml",
+        "subject01_static.trc",
+    ):
+        shutil.copy(DATA / name, scale / name)
+    t0 = time.perf_counter()
+    osim.ScaleTool(str(scale / "subject01_Setup_Scale.xml")).run()
+    scale_s = time.perf_counter() - t0
+    from pedspine.model import Model
+
+    so_folder = motion_data.opensim_folder(folder / "so")
+    model = Model.load(import_osim(OSIM, folder / "so_import").sidecar_path, check_schema=False)
+    t0 = time.perf_counter()
+    store = motion_data.opensim_so(so_folder, model.independent_coordinates, SO_FRAMES_S)
+    return scale_s, time.perf_counter() - t0, len(store.time_s)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3, help="runs per tool (median)")
@@ -105,6 +167,9 @@ def main(argv: list[str] | None = None) -> int:
         model = prepare(folder)
         ours_ik, ours_id, n = time_pedspine(model, args.repeat)
         theirs_ik, theirs_id = time_opensim(folder, args.repeat)
+        trial_s, steps, n_trial = time_whole_trial(folder)
+        (folder / "so").mkdir()
+        osim_scale_s, osim_so_s, n_so = time_opensim_scale_and_so(folder)
     ratio = theirs_ik / ours_ik
     verdict = "met" if ratio >= TARGET_RATIO else "NOT met"
     print(f"IK of the {n}-frame walk (subject01, 0-2.5 s), median of {args.repeat}:")
@@ -114,6 +179,21 @@ def main(argv: list[str] | None = None) -> int:
     print("ID of the 73-frame stride with ground reactions (0.4-1.6 s, 6 Hz low-pass):")
     print(f"  pedspine {ours_id * 1e3:8.1f} ms, OpenSim {theirs_id * 1e3:8.1f} ms "
           f"({theirs_id / ours_id:.1f}x)")  # fmt: skip
+    per_frame = osim_so_s / n_so
+    estimate = osim_scale_s + theirs_ik + theirs_id + per_frame * n_trial
+    print(f"Whole trial (scale + IK + ID + static optimisation), Gait2354, {n_trial} frames "
+          f"({TRIAL_S[0]}-{TRIAL_S[1]} s):")  # fmt: skip
+    print(
+        f"  pedspine {trial_s:6.2f} s (" + ", ".join(f"{k} {v:.2f}" for k, v in steps.items()) + ")"
+    )
+    print(f"  OpenSim  ScaleTool {osim_scale_s:.2f} s, StaticOptimization {per_frame * 1e3:.0f} ms "
+          f"per frame ({n_so} frames timed); whole trial estimated {estimate:.1f} s "
+          f"({estimate / trial_s:.0f}x)")  # fmt: skip
+    print(
+        f"  pediatric model, target < {WHOLE_TRIAL_TARGET_S:.0f} s: NOT met (not measured: "
+        "IK of the 87-coordinate pediatric models from skin markers needs the spine rhythm, "
+        "not built yet; without it the fit is under-determined and slow)"
+    )
     return 0
 
 
