@@ -12,14 +12,14 @@ there instead of where the set-up names them. The model is the set-up's ``model_
 from __future__ import annotations
 
 import argparse
-import csv
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
 
 from ..exceptions import MotionFileError
-from ..outputs import check_writable_folder, write_file_atomically
+from ..outputs import check_writable_folder
+from .written import write_rows, write_text
 
 
 def read_model_file(setup_path: Path, model_file: Path | None, override: str | None):
@@ -51,22 +51,6 @@ def scale_set_text(scales) -> str:
         ET.SubElement(el, "apply").text = "true"
     ET.indent(root, "\t")
     return '<?xml version="1.0" encoding="UTF-8" ?>\n' + ET.tostring(root, "unicode") + "\n"
-
-
-def write_text(path: Path, text: str) -> Path:
-    return write_file_atomically(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
-
-
-def write_rows(path: Path, rows) -> Path:
-    """A tidy CSV (trial, time_s, quantity, name, value, unit), whole or not at all."""
-
-    def write(tmp: Path) -> None:
-        with tmp.open("w", newline="", encoding="utf-8") as fh:
-            w = csv.writer(fh)
-            w.writerow(["trial", "time_s", "quantity", "name", "value", "unit"])
-            w.writerows(rows)
-
-    return write_file_atomically(path, write)
 
 
 def run_scale(args: argparse.Namespace) -> int:

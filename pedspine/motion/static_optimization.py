@@ -14,14 +14,12 @@ residual actuators play that part). Each frame's ``check()`` problems are kept
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ..model import Model
-from ..outputs import write_file_atomically
 from ..statics.reserves import CoordinateReserves
 from ..statics.result import StaticOptimizationResult
 from ..statics.static_optimization import StaticOptimization
@@ -29,6 +27,7 @@ from .coordinates import pin_configuration
 from .external_loads import ExternalLoads
 from .inverse_dynamics import MotionFrames, frame_loads, motion_frames
 from .storage import Storage, write_storage
+from .written import write_rows
 
 SPINE_QUANTITIES = (
     ("compression_N", "N"),
@@ -112,7 +111,7 @@ class TrialStaticOptimization:
     def rows(self, trial: str = ""):
         """Tidy rows (trial, time_s, quantity, name, value, unit): activations, muscle forces,
         reserves and the intervertebral loads per level."""
-        for k, (t, r) in enumerate(zip(self.time_s, self.results, strict=True)):
+        for t, r in zip(self.time_s, self.results, strict=True):
             ts = f"{t:.8f}"
             for m, a, f in zip(r.muscle_names, r.activations, r.muscle_forces_N, strict=True):
                 yield [trial, ts, "activation", m, repr(float(a)), "1"]
@@ -131,18 +130,10 @@ class TrialStaticOptimization:
                         repr(float(getattr(level, q))),
                         unit,
                     ]
-            del k
 
     def write_csv(self, path: str | Path, trial: str = "") -> Path:
         """Tidy CSV of :meth:`rows`, whole or not at all."""
-
-        def write(tmp: Path) -> None:
-            with tmp.open("w", newline="", encoding="utf-8") as fh:
-                w = csv.writer(fh)
-                w.writerow(["trial", "time_s", "quantity", "name", "value", "unit"])
-                w.writerows(self.rows(trial))
-
-        return write_file_atomically(Path(path), write)
+        return write_rows(Path(path), self.rows(trial))
 
 
 def optimize_frames(

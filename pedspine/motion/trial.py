@@ -326,8 +326,8 @@ def tidy_rows(result: TrialResult):
 def write_trial(result: TrialResult) -> list[Path]:
     """Write a trial's files into its output folder (each whole; see the module)."""
     from ..osim.writer import write_osim
-    from .command import write_rows, write_text
     from .trial_page import trial_page
+    from .written import write_rows, write_text
 
     spec, folder = result.spec, result.spec.folder
     page = trial_page(result)  # made before anything is written
