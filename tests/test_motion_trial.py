@@ -104,3 +104,19 @@ def test_bad_trial_file_is_one_line_and_nothing_written(folder, capsys, change, 
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and expected in err, err
     assert set(folder.rglob("*")) == before
+
+
+def test_trial_over_the_whole_walk_keeps_the_frames_within_the_force_data(folder):
+    """0-2.5 s: the filter's resampled first frame (-0.002 s) precedes the force plates'
+    data; the trial leaves it out instead of failing."""
+    from pedspine.motion.storage import read_storage
+    from pedspine.motion.trial import read_trial, run_trial
+
+    path = folder / TRIAL.name
+    path.write_text(path.read_text().replace("time_range_s = [0.8, 1.2]", "time_range_s = [0, 3]"))
+    result = run_trial(read_trial(path))
+    grf = read_storage(folder / GRF.name)
+    assert len(result.ik.time_s) == 151
+    assert grf.time_s[0] <= result.id.time_s[0] and result.id.time_s[-1] <= grf.time_s[-1]
+    assert len(result.id.time_s) == len(result.so.results) >= 145
+    assert np.array_equal(result.id.time_s, result.so.time_s)

@@ -160,9 +160,12 @@ def motion_frames(
     load_data_storage: Storage | None = None,
     time_range_s: tuple[float, float] = (-np.inf, np.inf),
     lowpass_cutoff_hz: float = -1.0,
+    within_load_data: bool = False,
 ) -> MotionFrames:
     """The frames of a motion, filtered, differentiated and loaded (see
-    :func:`inverse_dynamics_of_motion`; the same checks)."""
+    :func:`inverse_dynamics_of_motion`; the same checks). ``within_load_data``: frames outside
+    the external loads' data are left out (the filter's resampled first frame can precede the
+    force plates' first sample) instead of being an error."""
     start, end = time_range_s
     first, last = float(coordinates.time_s[0]), float(coordinates.time_s[-1])
     if start > last or end < first or start > end:
@@ -174,6 +177,8 @@ def motion_frames(
     if external_loads is not None:
         check_bodies(model, external_loads)
         data = load_data_storage if load_data_storage is not None else load_data(external_loads)
+        if within_load_data:
+            times = times[(times >= data.time_s[0]) & (times <= data.time_s[-1])]
         applied = evaluate_loads(external_loads, data, times)
     spline = quintic_spline(t, filtered)
     q, qd, qdd = spline(times), spline.derivative(1)(times), spline.derivative(2)(times)
@@ -206,6 +211,11 @@ def inverse_dynamics_of_motion(
         model, coordinates, external_loads=external_loads, load_data_storage=load_data_storage,
         time_range_s=time_range_s, lowpass_cutoff_hz=lowpass_cutoff_hz,
     )  # fmt: skip
+    return forces_of_frames(model, m)
+
+
+def forces_of_frames(model: Model, m: MotionFrames) -> InverseDynamicsResult:
+    """Generalised forces of prepared frames (:func:`motion_frames`)."""
     data_pin = model.pin_model.createData()
     forces = np.empty((len(m.time_s), model.n_coordinates))
     for k in range(len(m.time_s)):

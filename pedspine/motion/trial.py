@@ -26,10 +26,12 @@ The TOML file (paths relative to it)::
     folder = "results"                 # default: "<name>_results" beside the file
 
 Steps: (scale), IK, ID (with the external loads), static optimisation of every frame with
-the intervertebral loads where the model has a spine. Written into the output folder, each
-file whole once every step has succeeded: ``NAME_ik.mot``, ``inverse_dynamics.sto``,
-``NAME_StaticOptimization_activation.sto`` / ``_force.sto``, ``NAME.csv`` (tidy: trial,
-time_s, quantity, name, value, unit), the scaled model ``NAME_scaled.osim`` when scaled, and
+the intervertebral loads where the model has a spine. ID and SO share one filtering of the IK
+coordinates (OpenSim's: padded, resampled where the times are uneven, low-passed); their
+frames are those within the IK's time range and, with external loads, within their data.
+Written into the output folder, each file whole once every step has succeeded:
+``NAME_ik.mot``, ``inverse_dynamics.sto``, ``NAME_StaticOptimization_activation.sto`` /
+``_force.sto``, ``NAME.csv`` (tidy: trial, time_s, quantity, name, value, unit), the scaled model ``NAME_scaled.osim`` when scaled, and
 ``NAME.html`` (marker errors, joint angles, ground reactions, spinal compression per level).
 """
 
@@ -267,7 +269,7 @@ def run_trial(spec: TrialSpec) -> TrialResult:
 
     from ..statics.static_optimization import StaticOptimization
     from .external_loads import read_external_loads
-    from .inverse_dynamics import inverse_dynamics_of_motion, motion_frames
+    from .inverse_dynamics import forces_of_frames, motion_frames
     from .inverse_kinematics import inverse_kinematics
     from .static_optimization import optimize_frames
     from .trc import read_trc
@@ -283,16 +285,15 @@ def run_trial(spec: TrialSpec) -> TrialResult:
     ik = inverse_kinematics(model, ik_setup_of(spec, model, markers), markers)
     t2 = time.perf_counter()
     seconds["ik"] = t2 - t1
-    motion = ik.storage(model)
-    options = {
-        "external_loads": loads,
-        "lowpass_cutoff_hz": spec.lowpass_cutoff_hz,
-        "time_range_s": (float(ik.time_s[0]), float(ik.time_s[-1])),
-    }
-    id_ = inverse_dynamics_of_motion(model, motion, **options)
+    # one filtering for ID and SO; frames outside the force plates' data left out
+    frames = motion_frames(
+        model, ik.storage(model), external_loads=loads,
+        lowpass_cutoff_hz=spec.lowpass_cutoff_hz,
+        time_range_s=(float(ik.time_s[0]), float(ik.time_s[-1])), within_load_data=True,
+    )  # fmt: skip
+    id_ = forces_of_frames(model, frames)
     t3 = time.perf_counter()
     seconds["id"] = t3 - t2
-    frames = motion_frames(model, motion, **options)
     so = optimize_frames(model, frames, StaticOptimization(model))
     seconds["so"] = time.perf_counter() - t3
     return TrialResult(spec, model, scale, ik, id_, so, frames, seconds)
