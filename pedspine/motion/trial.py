@@ -31,8 +31,9 @@ coordinates (OpenSim's: padded, resampled where the times are uneven, low-passed
 frames are those within the IK's time range and, with external loads, within their data.
 Written into the output folder, each file whole once every step has succeeded:
 ``NAME_ik.mot``, ``inverse_dynamics.sto``, ``NAME_StaticOptimization_activation.sto`` /
-``_force.sto``, ``NAME.csv`` (tidy: trial, time_s, quantity, name, value, unit), the scaled model ``NAME_scaled.osim`` when scaled, and
-``NAME.html`` (marker errors, joint angles, ground reactions, spinal compression per level).
+``_force.sto``, ``NAME.csv`` (tidy: trial, time_s, quantity, name, value, unit), the scaled
+model ``NAME_scaled.osim`` when scaled, and ``NAME.html`` (marker errors, joint angles, ground
+reactions, spinal compression per level).
 """
 
 from __future__ import annotations
