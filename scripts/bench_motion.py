@@ -102,9 +102,7 @@ def time_pedspine(model, repeat: int) -> tuple[float, float, int]:
     return statistics.median(ik), statistics.median(idt), n
 
 
-#: the whole trial but its first and last frames: OpenSim's filter resamples the uneven .trc
-#: times, and a first frame at -0.002 s would precede the force plates' data
-TRIAL_S = (0.05, 2.45)
+TRIAL_S = WHOLE_TRIAL_S  # ID and SO: the frames within the force plates' data
 SO_FRAMES_S = (0.8, 0.9)  # OpenSim's static optimisation timed on these 7 frames
 WHOLE_TRIAL_TARGET_S = 5.0
 
@@ -190,9 +188,9 @@ def main(argv: list[str] | None = None) -> int:
           f"per frame ({n_so} frames timed); whole trial estimated {estimate:.1f} s "
           f"({estimate / trial_s:.0f}x)")  # fmt: skip
     print(
-        f"  pediatric model, target < {WHOLE_TRIAL_TARGET_S:.0f} s: NOT met (not measured: "
-        "IK of the 87-coordinate pediatric models from skin markers needs the spine rhythm, "
-        "not built yet; without it the fit is under-determined and slow)"
+        f"  pediatric model, target < {WHOLE_TRIAL_TARGET_S:.0f} s: NOT met (not timed here: "
+        "IK of the 87-coordinate pediatric models from their 34 markers does not converge "
+        "yet, see docs/motion.md)"
     )
     return 0
 
