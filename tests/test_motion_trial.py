@@ -120,3 +120,18 @@ def test_trial_over_the_whole_walk_keeps_the_frames_within_the_force_data(folder
     assert grf.time_s[0] <= result.id.time_s[0] and result.id.time_s[-1] <= grf.time_s[-1]
     assert len(result.id.time_s) == len(result.so.results) >= 145
     assert np.array_equal(result.id.time_s, result.so.time_s)
+
+
+def test_trial_writes_the_tidy_table_as_parquet_too(folder):
+    pd = pytest.importorskip("pandas", reason="Parquet output needs pandas")
+    pytest.importorskip("pyarrow", reason="Parquet output needs pyarrow (pedspine[sweep])")
+    path = folder / TRIAL.name
+    path.write_text(path.read_text() + "parquet = true\n")
+    assert main(["trial", str(path)]) == 0
+    out = folder / "subject01_walk1_results"
+    table = pd.read_parquet(out / "subject01_walk1.parquet")
+    with (out / "subject01_walk1.csv").open(newline="", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    assert list(table.columns) == ["trial", "time_s", "quantity", "name", "value", "unit"]
+    assert len(table) == len(rows)
+    assert np.allclose(table["value"], [float(r["value"]) for r in rows], equal_nan=True)

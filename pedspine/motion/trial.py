@@ -24,6 +24,7 @@ The TOML file (paths relative to it)::
     lowpass_cutoff_hz = 6.0            # the coordinates' low-pass for ID and SO (<0: none)
     [output]
     folder = "results"                 # default: "<name>_results" beside the file
+    parquet = true                     # also NAME.parquet (needs pandas and pyarrow)
 
 Steps: (scale), IK, ID (with the external loads), static optimisation of every frame with
 the intervertebral loads where the model has a spine. ID and SO share one filtering of the IK
@@ -31,7 +32,8 @@ coordinates (OpenSim's: padded, resampled where the times are uneven, low-passed
 frames are those within the IK's time range and, with external loads, within their data.
 Written into the output folder, each file whole once every step has succeeded:
 ``NAME_ik.mot``, ``inverse_dynamics.sto``, ``NAME_StaticOptimization_activation.sto`` /
-``_force.sto``, ``NAME.csv`` (tidy: trial, time_s, quantity, name, value, unit), the scaled
+``_force.sto``, ``NAME.csv`` (tidy: trial, time_s, quantity, name, value, unit; also
+``NAME.parquet`` with ``parquet = true``), the scaled
 model ``NAME_scaled.osim`` when scaled, and ``NAME.html`` (marker errors, joint angles, ground
 reactions, spinal compression per level).
 """
@@ -54,7 +56,7 @@ SECTIONS = {
     "files": ("markers", "marker_set", "external_loads", "scale_setup", "ik_setup"),
     "ik": ("time_range_s", "marker_weights"),
     "filter": ("lowpass_cutoff_hz",),
-    "output": ("folder",),
+    "output": ("folder", "parquet"),
 }
 
 
@@ -74,6 +76,7 @@ class TrialSpec:
     lowpass_cutoff_hz: float
     folder: Path
     path: Path
+    parquet: bool = False
 
 
 def _check_keys(path: Path, doc: dict) -> None:
@@ -160,6 +163,7 @@ def read_trial(path: str | Path) -> TrialSpec:
         lowpass_cutoff_hz=float(filt.get("lowpass_cutoff_hz", -1.0)),
         folder=folder,
         path=path,
+        parquet=bool(doc.get("output", {}).get("parquet", False)),
     )
 
 
@@ -329,7 +333,7 @@ def write_trial(result: TrialResult) -> list[Path]:
     """Write a trial's files into its output folder (each whole; see the module)."""
     from ..osim.writer import write_osim
     from .trial_page import trial_page
-    from .written import write_rows, write_text
+    from .written import write_parquet, write_rows, write_text
 
     spec, folder = result.spec, result.spec.folder
     page = trial_page(result)  # made before anything is written
@@ -342,5 +346,7 @@ def write_trial(result: TrialResult) -> list[Path]:
     if scale is not None and hasattr(scale, "osim"):
         written.append(write_text(folder / f"{spec.name}_scaled.osim", write_osim(scale.osim)))
     written.append(write_rows(folder / f"{spec.name}.csv", tidy_rows(result)))
+    if spec.parquet:
+        written.append(write_parquet(folder / f"{spec.name}.parquet", tidy_rows(result)))
     written.append(write_text(folder / f"{spec.name}.html", page))
     return written

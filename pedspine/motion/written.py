@@ -27,3 +27,19 @@ def write_rows(path: Path, rows) -> Path:
             w.writerows(rows)
 
     return write_file_atomically(path, write)
+
+
+def write_parquet(path: Path, rows) -> Path:
+    """The tidy table as Parquet (value a float column; needs pandas and pyarrow:
+    ``pip install 'pedspine[sweep]'``), whole or not at all."""
+    try:
+        import pandas as pd
+        import pyarrow  # noqa: F401
+    except ImportError as exc:
+        raise ImportError(
+            "Parquet output needs pandas and pyarrow: pip install 'pedspine[sweep]'"
+        ) from exc
+    frame = pd.DataFrame(list(rows), columns=list(TIDY_COLUMNS))
+    frame["value"] = frame["value"].astype(float)
+    frame["time_s"] = pd.to_numeric(frame["time_s"], errors="coerce")
+    return write_file_atomically(path, lambda tmp: frame.to_parquet(tmp, index=False))
