@@ -18,6 +18,11 @@ and the two kinds of pool keep their setting differently:
   6e-9 relative after the QP, from the same case solved alone.)
 - OpenMP's thread count (``omp_set_num_threads``) belongs to the calling thread: each block
   limits and restores its own thread's.
+
+Measured with OpenBLAS 0.3.30 (numpy 2.4's and scipy 1.17's wheels): once the main thread has
+set a BLAS thread count, counts set from other threads are ignored, so blocks opened only in
+worker threads then leave BLAS as the main thread left it (results were still bit-identical to
+single-threaded runs there, tests/test_sweep.py; OpenBLAS 0.3.26-0.3.28 obey every thread).
 """
 
 from __future__ import annotations
