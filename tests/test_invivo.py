@@ -197,17 +197,27 @@ def synthetic_tables():
     return {"MTMS": pd.DataFrame(mtms), "PROFILE": pd.DataFrame(profile)}
 
 
+def one_row(table, study: str, task: str, sex: str):
+    """The one comparison row of a study, task and sex, as a Series. (Not ``.loc`` on a
+    (study, task, sex) index: that index is not unique, unmapped values all have task "", and
+    on a non-unique MultiIndex pandas 2.2 returns a one-row DataFrame where 3.x returns a
+    Series.)"""
+    rows = table[(table["study"] == study) & (table["task"] == task) & (table["sex"] == sex)]
+    assert len(rows) == 1, f"{study} {task} {sex}: {len(rows)} comparison rows, not 1"
+    return rows.iloc[0]
+
+
 def test_each_value_is_compared_with_the_models_of_its_sex_and_ages(synthetic_tables):
-    c = invivo.comparison_table(synthetic_tables).set_index(["study", "task", "sex"])
-    boys = c.loc[("AndersenHenckel1987", "mtms_standing_extension", "male")]
+    c = invivo.comparison_table(synthetic_tables)
+    boys = one_row(c, "AndersenHenckel1987", "mtms_standing_extension", "male")
     assert boys["model_ages"] == "16-18" and boys["model_n"] == 3
     assert boys["model_value"] == pytest.approx(np.mean([1650.0, 1750.0, 1850.0]))
     assert boys["ratio"] == pytest.approx(boys["model_value"] / 664)
-    girls = c.loc[("AndersenHenckel1987", "mtms_standing_flexion", "female")]
+    girls = one_row(c, "AndersenHenckel1987", "mtms_standing_flexion", "female")
     assert girls["model_n"] == 2 and girls["model_ages"] == "16-18"  # 17 cannot hold the pose
     assert girls["model_value"] == pytest.approx(1700.0)
     assert "female 17 (infeasible at 0 N)" in girls["note"]
-    small = c.loc[("Sinaki1996", "mtms_prone_extension", "female")]
+    small = one_row(c, "Sinaki1996", "mtms_prone_extension", "female")
     assert (small["model_min"], small["model_max"]) == (600.0, 700.0)  # ages 6, 7 of 5-7
     ranges = c[c["in_vivo"] == "80 to 774"]
     assert len(ranges) == 2 and not ranges["within"].any()  # 600-1850 N is outside 80-774
