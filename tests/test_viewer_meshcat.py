@@ -86,6 +86,25 @@ def test_animation_page_shows_one_frame_at_a_time(gait):
     assert [k["value"] for k in track["keys"]] == [False, True, False]
 
 
+def test_write_html_never_overwrites_a_file_pedspine_did_not_write(gait, tmp_path):
+    from pedspine.exceptions import OutputPathError
+    from pedspine.viewer import write_html
+
+    mine = tmp_path / "notes.html"
+    mine.write_text("my notes\n", encoding="utf-8")
+    with pytest.raises(OutputPathError, match="was not written by pedspine") as caught:
+        write_html(mine, gait)
+    assert caught.value.value == mine
+    assert mine.read_text(encoding="utf-8") == "my notes\n"
+    with pytest.raises(OutputPathError, match="is a folder"):
+        write_html(tmp_path, gait)
+    page = write_html(tmp_path / "view.html", gait)
+    first = page.read_text(encoding="utf-8")
+    assert write_html(page, gait, gait.pose(knee_angle_r=-40)) == page  # its own page: replaced
+    assert page.read_text(encoding="utf-8") != first
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.html", "view.html"]
+
+
 def test_view_writes_a_page(tmp_path, capsys):
     out = tmp_path / "view.html"
     assert (
