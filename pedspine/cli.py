@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import errno
 import sys
+from pathlib import Path
 
 from .exceptions import InvalidValueError, OutputPathError, PedspineError
 from .version import __version__
@@ -291,12 +292,8 @@ def _validate(args: argparse.Namespace) -> int:
                                 "female:10 (leave out --models for all 26 models)")  # fmt: skip
     cases = parse_cases(args.models) if args.models is not None else list(SHIPPED)
     previous = signal.signal(signal.SIGTERM, stop)
-    try:
+    try:  # KeyboardInterrupt (Ctrl-C, SIGTERM): one line in main, interrupted_line
         run = validate(cases, args.out, workers=args.workers, progress=not args.no_progress)
-    except KeyboardInterrupt:
-        print(f"pedspine validate: interrupted; finished models kept in {args.out}/records "
-              "(run again to complete)", file=sys.stderr)  # fmt: skip
-        return 130
     finally:
         signal.signal(signal.SIGTERM, previous)
     from .studies.report import coverage_text
@@ -378,12 +375,38 @@ def os_error_line(exc: OSError) -> str:
     return f"pedspine: error: {text}" + (f": expected {hint}" if hint else "")
 
 
+#: What an interrupted command leaves, by subcommand (the others: no claim). ``run`` writes its
+#: record whole at the end or not at all, ``stand`` writes nothing; ``validate`` and ``sweep``
+#: keep every finished chunk and resume from them.
+INTERRUPTED_LEAVES = {
+    "validate": lambda a: (
+        f"finished models are kept in {Path(a.out) / 'records'} (run the same command to complete)"
+    ),
+    "sweep": lambda a: f"finished cases are kept in {a.out} (run the same command to resume)",
+    "run": lambda a: f"nothing was written to {a.out}" if a.out else "nothing was written",
+    "stand": lambda a: "nothing was written",
+}
+#: The exit status of a command stopped by Ctrl-C: 128 + SIGINT, as shells report it.
+INTERRUPTED_STATUS = 130
+
+
+def interrupted_line(args: argparse.Namespace | None) -> str:
+    """The one line printed when Ctrl-C (KeyboardInterrupt; SIGTERM in ``validate``, ``sweep``
+    and ``view``) stops a command: ``pedspine COMMAND: interrupted; what it leaves``."""
+    command = getattr(args, "command", None)
+    leaves = INTERRUPTED_LEAVES.get(command)
+    line = f"pedspine {command}: interrupted" if command else "pedspine: interrupted"
+    return f"{line}; {leaves(args)}" if leaves else line
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run a subcommand. The one place errors become one line on stderr and exit status 2:
     pedspine's own (:class:`PedspineError`, bad input) and the operating system's (``OSError``:
-    a folder that cannot be written, a full disk...). Anything else is a bug: a traceback."""
-    args = build_parser().parse_args(argv)
+    a folder that cannot be written, a full disk...); Ctrl-C becomes one line too
+    (:func:`interrupted_line`) and exit status 130. Anything else is a bug: a traceback."""
+    args = None
     try:
+        args = build_parser().parse_args(argv)
         return args.func(args)
     except PedspineError as exc:
         print(error_line(exc), file=sys.stderr)
@@ -391,6 +414,9 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as exc:
         print(os_error_line(exc), file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(interrupted_line(args), file=sys.stderr)
+        return INTERRUPTED_STATUS
 
 
 if __name__ == "__main__":

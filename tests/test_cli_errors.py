@@ -11,12 +11,15 @@ test our own stand-in, not the operating system's error.
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import importlib.util
 import os
 import shutil
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -125,6 +128,79 @@ def test_anything_else_is_a_bug_and_stays_a_traceback(monkeypatch):
     monkeypatch.setattr(cli, "_models", fails)
     with pytest.raises(ZeroDivisionError, match="a bug"):
         main(["models"])
+
+
+# --- Ctrl-C: one line, exit status 130 -------------------------------------------------------
+
+#: 128 + SIGINT, as a shell reports a command stopped by Ctrl-C
+INTERRUPTED_STATUS = 130
+
+
+def interrupted_line(err: str, command: str) -> str:
+    """The single ``pedspine COMMAND: interrupted`` line that ``err`` must be (no traceback)."""
+    assert err.startswith(f"pedspine {command}: interrupted") and err.count("\n") == 1, err
+    assert "Traceback" not in err, err
+    return err.strip()
+
+
+def _interrupted_cases(tmp: Path) -> list[tuple]:
+    """(argv, module and name of what the command calls while it works, words of the line)."""
+    out = tmp / "record.csv"
+    return [
+        (["run", "ldc_backpack_8kg", "--sex", "female", "--age", "12.5", "--out", str(out)],
+         ("pedspine.models", "load_model"), [f"nothing was written to {out}"]),
+        (["stand", "--model", "male_10"], ("pedspine.statics.standing", "relaxed_standing"),
+         ["nothing was written"]),
+        (["validate", "--models", "male:10", "--out", str(tmp / "v"), "--no-progress"],
+         ("pedspine.studies.validate", "validate"),
+         [f"finished models are kept in {tmp / 'v' / 'records'}", "run the same command"]),
+    ]  # fmt: skip
+
+
+@pytest.mark.parametrize("case", range(3), ids=["run", "stand", "validate"])
+def test_ctrl_c_is_one_line_saying_what_is_kept(monkeypatch, capsys, tmp_path, case):
+    import importlib
+
+    argv, (module, name), words = _interrupted_cases(tmp_path)[case]
+
+    def ctrl_c(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(importlib.import_module(module), name, ctrl_c)
+    try:
+        status = main(argv)
+    except KeyboardInterrupt:
+        pytest.fail(f"Ctrl-C in pedspine {argv[0]} escaped main: a traceback")
+    assert status == INTERRUPTED_STATUS
+    line = interrupted_line(capsys.readouterr().err, argv[0])
+    for word in words:
+        assert word in line, line
+    assert list(tmp_path.iterdir()) == [], "an interrupted command left files behind"
+
+
+def test_a_real_ctrl_c_stops_run_with_one_line(tmp_path):
+    """SIGINT to the process group, as a terminal sends it, once the command is at work
+    (Pinocchio loaded: the model is being built, inside main)."""
+    out = tmp_path / "record.csv"
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO), env.get("PYTHONPATH")]))
+    cmd = [sys.executable, "-m", "pedspine", "run", "ldc_backpack_8kg", "--sex", "female",
+           "--age", "12.5", "--out", str(out)]  # fmt: skip
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True)  # fmt: skip
+    maps = Path(f"/proc/{proc.pid}/maps")
+    deadline = time.monotonic() + 120
+    while proc.poll() is None and time.monotonic() < deadline:
+        with contextlib.suppress(OSError):
+            if "pinocchio" in maps.read_text():
+                break
+        time.sleep(0.01)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == INTERRUPTED_STATUS, err
+    line = interrupted_line(err, "run")
+    assert f"nothing was written to {out}" in line, line
+    assert list(tmp_path.iterdir()) == []
 
 
 # --- folders the user cannot write -----------------------------------------------------------
