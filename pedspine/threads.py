@@ -19,10 +19,12 @@ and the two kinds of pool keep their setting differently:
 - OpenMP's thread count (``omp_set_num_threads``) belongs to the calling thread: each block
   limits and restores its own thread's.
 
-Measured with OpenBLAS 0.3.30 (numpy 2.4's and scipy 1.17's wheels): once the main thread has
-set a BLAS thread count, counts set from other threads are ignored, so blocks opened only in
-worker threads then leave BLAS as the main thread left it (results were still bit-identical to
-single-threaded runs there, tests/test_sweep.py; OpenBLAS 0.3.26-0.3.28 obey every thread).
+Measured with OpenBLAS 0.3.30 and 0.3.31 (numpy 2.4's and scipy 1.17's wheels): a thread count
+set from one thread while another thread that set one is still alive is ignored at times (13 of
+20 runs of tests/test_threads.py's scenario without its join; every run made when the other
+thread was the main thread). Blocks open only in worker threads may then leave BLAS as they
+found it, or not restore it. Results were still bit-identical to single-threaded runs there
+(tests/test_sweep.py); OpenBLAS 0.3.26 and 0.3.28 obeyed every thread.
 """
 
 from __future__ import annotations

@@ -3,9 +3,11 @@ Dask worker): BLAS pools, whose thread count is one setting per process, stay at
 until the last block closes; OpenMP's per-thread setting is limited in each block's thread.
 Thread counts are read with threadpoolctl's own ``threadpool_info``, not through pedspine.
 
-The scenario runs in a fresh interpreter whose main thread never sets a thread count: with
-OpenBLAS 0.3.30 (numpy 2.4's wheels), once the main thread has set one, a count set from
-another thread was measured to be ignored, which would hide what is tested here."""
+The scenario runs in a fresh interpreter whose main thread never sets a thread count, and the
+block of thread B closes after thread A has ended: with OpenBLAS 0.3.30 and 0.3.31 (numpy 2.4's
+and scipy 1.17's wheels) a count set from one thread while another thread that set one is still
+alive was measured to be ignored at times (pedspine.threads), which would hide what is tested
+here."""
 
 from __future__ import annotations
 
@@ -45,6 +47,7 @@ def second():
     with single_threaded():
         b_open.set()
         a_closed.wait(TIMEOUT_S)
+        threads[0].join(TIMEOUT_S)  # thread A has ended (see the module docstring)
         seen["blas_in_b"], seen["openmp_in_b"] = pools("blas"), pools("openmp")
 
 threads = [threading.Thread(target=first), threading.Thread(target=second)]
