@@ -11,15 +11,12 @@ test our own stand-in, not the operating system's error.
 
 from __future__ import annotations
 
-import contextlib
 import errno
 import importlib.util
 import os
 import shutil
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -178,27 +175,39 @@ def test_ctrl_c_is_one_line_saying_what_is_kept(monkeypatch, capsys, tmp_path, c
     assert list(tmp_path.iterdir()) == [], "an interrupted command left files behind"
 
 
-def test_a_real_ctrl_c_stops_run_with_one_line(tmp_path):
-    """SIGINT to the process group, as a terminal sends it, once the command is at work
-    (Pinocchio loaded: the model is being built, inside main)."""
+#: ``pedspine run`` with a real SIGINT, sent by the process to itself as the model starts to be
+#: built (a fixed point inside main, whatever the machine's speed). SIGINT is first given back
+#: Python's own handler, as at a terminal: a process started in the background by a
+#: non-interactive shell (CI, say) inherits SIGINT ignored, and Python then installs none.
+CTRL_C_IN_RUN = """
+import os, signal, sys
+
+signal.signal(signal.SIGINT, signal.default_int_handler)
+import pedspine.models
+from pedspine.cli import main
+
+build = pedspine.models.load_model
+
+
+def load_model(*args, **kwargs):
+    os.kill(os.getpid(), signal.SIGINT)
+    return build(*args, **kwargs)
+
+
+pedspine.models.load_model = load_model
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def test_a_real_sigint_stops_run_with_one_line(tmp_path):
     out = tmp_path / "record.csv"
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO), env.get("PYTHONPATH")]))
-    cmd = [sys.executable, "-m", "pedspine", "run", "ldc_backpack_8kg", "--sex", "female",
-           "--age", "12.5", "--out", str(out)]  # fmt: skip
-    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, start_new_session=True)  # fmt: skip
-    maps = Path(f"/proc/{proc.pid}/maps")
-    deadline = time.monotonic() + 120
-    while proc.poll() is None and time.monotonic() < deadline:
-        with contextlib.suppress(OSError):
-            if "pinocchio" in maps.read_text():
-                break
-        time.sleep(0.01)
-    os.killpg(proc.pid, signal.SIGINT)
-    _, err = proc.communicate(timeout=120)
-    assert proc.returncode == INTERRUPTED_STATUS, err
-    line = interrupted_line(err, "run")
+    args = ["run", "ldc_backpack_8kg", "--sex", "female", "--age", "12.5", "--out", str(out)]
+    done = subprocess.run([sys.executable, "-c", CTRL_C_IN_RUN, *args], env=env, text=True,
+                          capture_output=True, timeout=300, check=False)  # fmt: skip
+    assert done.returncode == INTERRUPTED_STATUS, done.stderr
+    line = interrupted_line(done.stderr, "run")
     assert f"nothing was written to {out}" in line, line
     assert list(tmp_path.iterdir()) == []
 
