@@ -330,8 +330,8 @@ def write_html(path: str | Path, model: Model, q=None, result=None, **options) -
     """Write :func:`static_html` to ``path`` (UTF-8), whole or not at all (a temporary file
     renamed); returns the path. As ``pedspine view --html``: an existing file is replaced only
     if it is a page pedspine wrote (:func:`is_pedspine_page`), never a file of the user's;
-    ``path`` a folder, or an unwritable folder, raises :class:`~pedspine.OutputPathError` before
-    the page is made."""
+    ``path`` a folder, or an unwritable folder, raises :class:`~pedspine.exceptions.OutputPathError`
+    before the page is made."""
     path = check_output_file(Path(path), "page file", is_pedspine_page, "view.html")
     text = static_html(model, q, result, **options)
     return write_file_atomically(Path(path), lambda tmp: tmp.write_text(text, encoding="utf-8"))
