@@ -11,12 +11,40 @@ from .pediatric import build_pediatric, model_name
 from .plausible import check_subject_size
 from .recipe import check_offsets as recipe_offsets
 from .recipe import recipe_for, with_offsets
-from .scoliosis import Curve, as_curves, curve_offsets_deg
+from .scoliosis import (
+    Curve,
+    as_curves,
+    compensation_regions,
+    curve_offsets_deg,
+    vertebra_offsets_m,
+)
 
 
 def subject_model_name(sex: str, age_years: float, height_m: float, mass_kg: float) -> str:
     """Name of a subject model, e.g. ``male_10_1.452m_38.1kg``."""
     return f"{model_name(sex, age_years)}_{height_m:.3f}m_{mass_kg:.1f}kg"
+
+
+def _straight(sex: str, age_years: float) -> Model:
+    """The model whose spine geometry the compensation uses: the shipped straight model of
+    the age (the nearest whole age), without a subject's size (``docs/spine_alignment.md``)."""
+    return Model.shipped(model_name(sex, min(max(round(age_years), 6), 18)))
+
+
+def _why(curves, offsets: Mapping[str, float]) -> str:
+    """The recipe's note on a scoliosis: the curves and the compensation's bending."""
+    text = "scoliosis " + ", ".join(
+        f"{c.label()} (apex {c.apex}, apical rotation {c.apical_rotation_deg:g} deg)"
+        for c in curves
+    )
+    above, below = compensation_regions(curves)
+    parts = [
+        f"{levels[0].split('/')[0]}-{levels[-1].split('/')[1]} "
+        f"{sum(offsets[f'{lv}.LB'] for lv in levels):+.3f} deg"
+        for levels in (above, below)
+        if levels and f"{levels[0]}.LB" in offsets
+    ]
+    return text + "; compensation (LB, equal share per level): " + ", ".join(parts)
 
 
 def load_model(
@@ -73,12 +101,9 @@ def load_model(
             recipe.sacral_slope_deg,
             recipe.lateral_bending_deg,
             recipe.axial_rotation_deg,
+            offsets_m=vertebra_offsets_m(_straight(recipe.sex, recipe.age_years)),
         )
-        why = "scoliosis " + ", ".join(
-            f"{c.label()} (apex {c.apex}, apical rotation {c.apical_rotation_deg:g} deg)"
-            for c in curves
-        )
-        recipe = with_offsets(recipe, offsets, why)
+        recipe = with_offsets(recipe, offsets, _why(curves, offsets))
     name = model_name(recipe.sex, recipe.age_years)
     custom = (
         height_m is not None or mass_kg is not None or bool(alignment_offset_deg) or bool(curves)

@@ -43,7 +43,12 @@ import numpy as np
 
 from ..exceptions import SpineInputError, close_names
 from .alignment import rotation_x, rotation_y, rotation_z
-from .spine_measures import axial_rotation_deg, signed_cobb_deg, toward_convexity
+from .spine_measures import (
+    axial_rotation_deg,
+    endplate_tilt_deg,
+    signed_cobb_deg,
+    toward_convexity,
+)
 
 #: vertebrae a curve may name, cranial to caudal
 VERTEBRAE = tuple(f"T{i}" for i in range(1, 13)) + tuple(f"L{i}" for i in range(1, 6))
@@ -271,25 +276,77 @@ def vertebra_rotations(
     return out
 
 
-def _angles(curves, amplitudes, base_lb, base_ar):
+#: the bodies of the vertebrae (and the one whose origin is the C7/T1 joint centre)
+BODIES = {**{f"T{i}": f"thoracic{i}" for i in range(1, 13)},
+          **{f"L{i}": f"lumbar{i}" for i in range(1, 6)}, "C7": "head_neck"}  # fmt: skip
+
+
+def vertebra_offsets_m(model) -> dict[str, np.ndarray]:
+    """Vertebra ("L5" ... "T1") -> the vector (m, in its own body frame) from its inferior joint
+    centre (its body origin) to its superior one (the next body's origin; T1: C7/T1), measured
+    on ``model`` (a :class:`~pedspine.model.Model`) at its neutral pose."""
+    x = model.body_placements(model.pose())
+    order = [*(f"L{i}" for i in range(5, 0, -1)), *(f"T{i}" for i in range(12, 0, -1)), "C7"]
+    return {
+        v: x[BODIES[v]][:3, :3].T @ (x[BODIES[up]][:3, 3] - x[BODIES[v]][:3, 3])
+        for v, up in itertools.pairwise(order)
+    }
+
+
+def compensation_regions(curves: Sequence[Curve]) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """(levels above every curve, levels below every curve), cranial to caudal: where the
+    compensation bends (module docstring). The levels above are empty for a curve from T1."""
+    top = min(VERTEBRAE.index(c.upper_end) for c in curves)
+    bottom = max(VERTEBRAE.index(c.lower_end) for c in curves)
+    chain = (*VERTEBRAE, "S1")
+    above = tuple(f"{a}/{b}" for a, b in itertools.pairwise(chain[: top + 1]))
+    below = tuple(f"{a}/{b}" for a, b in itertools.pairwise(chain[bottom:]))
+    return above, below
+
+
+def _angles(curves, amplitudes, base_lb, base_ar, compensation=()):
     lb, ar = dict(base_lb), dict(base_ar)
     for c, (a_lb, a_ar) in zip(curves, amplitudes, strict=True):
         unit_lb, unit_ar = curve_shape(c)
         for level in c.levels:
             lb[level] = lb.get(level, 0.0) + a_lb * unit_lb[level]
             ar[level] = ar.get(level, 0.0) + a_ar * unit_ar[level]
+    for levels, total in compensation:
+        for level in levels:
+            lb[level] = lb.get(level, 0.0) + total / len(levels)
     return lb, ar
 
 
-def _residual(x, curves, segmental_deg, ss_deg, base_lb, base_ar) -> np.ndarray:
-    amplitudes = np.asarray(x, dtype=float).reshape(len(curves), 2)
-    lb, ar = _angles(curves, amplitudes, base_lb, base_ar)
+def c7_offset_m(rotations: Mapping[str, np.ndarray], offsets_m: Mapping[str, np.ndarray]) -> float:
+    """Lateral (z) distance of the C7/T1 joint centre from the L5/S1 one (m, + right), for these
+    vertebra orientations and :func:`vertebra_offsets_m`."""
+    return float(sum((rotations[v] @ d)[2] for v, d in offsets_m.items()))
+
+
+def _regions(curves, offsets_m):
+    """The compensation's level groups (below first; above only if it exists), or none."""
+    if offsets_m is None:
+        return ()
+    above, below = compensation_regions(curves)
+    return tuple(r for r in (below, above) if r)
+
+
+def _residual(x, curves, segmental_deg, ss_deg, base_lb, base_ar, offsets_m) -> np.ndarray:
+    x = np.asarray(x, dtype=float)
+    regions = _regions(curves, offsets_m)
+    amplitudes = x[: 2 * len(curves)].reshape(len(curves), 2)
+    compensation = tuple(zip(regions, x[2 * len(curves) :], strict=True))
+    lb, ar = _angles(curves, amplitudes, base_lb, base_ar, compensation)
     rot = vertebra_rotations(segmental_deg, ss_deg, lb, ar)
     out = []
     for c in curves:
         cobb = toward_convexity(signed_cobb_deg(rot[c.upper_end], rot[c.lower_end]), c.convex_side)
         avr = toward_convexity(axial_rotation_deg(rot[c.apex]), c.convex_side)
         out += [cobb - c.cobb_deg, avr - c.apical_rotation_deg]
+    if regions:  # the C7/T1 centre over the sacrum (in mm), then T1 level in the frontal plane
+        out.append(1000.0 * c7_offset_m(rot, offsets_m))
+    if len(regions) == 2:
+        out.append(endplate_tilt_deg(rot["T1"]))
     return np.array(out)
 
 
@@ -299,20 +356,29 @@ def curve_offsets_deg(
     sacral_slope_deg: float,
     base_lb_deg: Mapping[str, float] | None = None,
     base_ar_deg: Mapping[str, float] | None = None,
+    offsets_m: Mapping[str, np.ndarray] | None = None,
 ) -> dict[str, float]:
     """Alignment offsets (``"T8/T9.LB"``, ``"T8/T9.AR"`` -> deg) giving a model with the
     sagittal angles ``segmental_deg`` (FE per level, L5/S1 against the sacral endplate at
     ``sacral_slope_deg``) and any LB/AR it already has the given curves, as measured
-    (module docstring). Zero for a straight spine (every Cobb angle and rotation 0)."""
+    (module docstring). Zero for a straight spine (every Cobb angle and rotation 0).
+
+    With ``offsets_m`` (:func:`vertebra_offsets_m` of a model of the child's size) the spine
+    also **compensates** (module docstring): an equal share of lateral bending at every level
+    below the curves and at every level above them, solved with the curves so that the C7/T1
+    joint centre lies over the L5/S1 one and T1 is level in the frontal plane; those levels'
+    ``.LB`` offsets are in the result too."""
     from scipy.optimize import fsolve
 
     base_lb, base_ar = dict(base_lb_deg or {}), dict(base_ar_deg or {})
     if not curves:
         return {}
+    regions = _regions(curves, offsets_m)
     x0 = np.array([[c.cobb_deg, c.apical_rotation_deg] for c in curves], dtype=float).ravel()
     if np.any(x0 != 0):
-        args = (tuple(curves), segmental_deg, sacral_slope_deg, base_lb, base_ar)
-        x, _, _ok, msg = fsolve(_residual, x0, args=args, xtol=1e-13, full_output=True)
+        start = np.concatenate([x0, np.zeros(len(regions))])
+        args = (tuple(curves), segmental_deg, sacral_slope_deg, base_lb, base_ar, offsets_m)
+        x, _, _ok, msg = fsolve(_residual, start, args=args, xtol=1e-13, full_output=True)
         worst = float(np.max(np.abs(_residual(x, *args))))
         if worst > SOLVE_TOL_DEG:
             raise SpineInputError(
@@ -321,11 +387,14 @@ def curve_offsets_deg(
                 f"curves the model can show (off by {worst:.3g} deg: {msg})",
             )
     else:
-        x = x0
-    lb, ar = _angles(curves, x.reshape(len(curves), 2), {}, {})
+        x = np.concatenate([x0, np.zeros(len(regions))])
+    compensation = tuple(zip(regions, x[2 * len(curves) :], strict=True))
+    lb, ar = _angles(curves, x[: 2 * len(curves)].reshape(len(curves), 2), {}, {}, compensation)
     out = {}
     for c in curves:
         for level in c.levels:
             out[f"{level}.LB"] = float(lb[level])
             out[f"{level}.AR"] = float(ar[level])
+    for levels, _ in compensation:
+        out.update({f"{level}.LB": float(lb[level]) for level in levels})
     return out

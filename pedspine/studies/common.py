@@ -22,13 +22,20 @@ STUDY_COLUMNS = (
 WEIGHTED = "weighted"
 #: what a study table's ``level`` column holds, where it is not a spinal level
 WHERE_COLUMN = {"TMA": "muscle_group"}
+#: columns a study's table has after ``age_years`` besides :data:`STUDY_COLUMNS`
+EXTRA_COLUMNS = {"SCOLIOSIS": ("curve", "cobb_deg")}
 
 
 def columns_for(study: str) -> tuple[str, ...]:
     """The columns of ``study``'s table: :data:`STUDY_COLUMNS`, ``level`` renamed by
-    :data:`WHERE_COLUMN`."""
+    :data:`WHERE_COLUMN`, :data:`EXTRA_COLUMNS` after ``age_years``."""
     where = WHERE_COLUMN.get(study, "level")
-    return tuple(where if c == "level" else c for c in STUDY_COLUMNS)
+    out: list[str] = []
+    for c in STUDY_COLUMNS:
+        out.append(where if c == "level" else c)
+        if c == "age_years":
+            out += EXTRA_COLUMNS.get(study, ())
+    return tuple(out)
 
 
 @cache
@@ -95,8 +102,9 @@ def study_frame(study: str, rows):
     where = WHERE_COLUMN.get(study, "level")
     table = pd.DataFrame(rows) if not isinstance(rows, pd.DataFrame) else rows.copy()
     table["study"] = study
+    text = [where, "note", *(c for c in EXTRA_COLUMNS.get(study, ()) if c == "curve")]
     for col in columns:
         if col not in table:
-            table[col] = "" if col in (where, "note") else np.nan
-    table[[where, "note"]] = table[[where, "note"]].fillna("")
+            table[col] = "" if col in text else np.nan
+    table[text] = table[text].fillna("")
     return table[list(columns)].reset_index(drop=True)

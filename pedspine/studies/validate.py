@@ -1,7 +1,9 @@
 """``pedspine validate``: every study on its models, in worker processes, resumable.
 
-* The plan: each model (sex, age) runs the tasks of every study whose ``AGES`` holds its age
-  (MTMS on all 26; LDC on the 11-year-olds; IDP and TMA on the 18-year-olds).
+* The plan: each model (sex, age) runs the tasks of every study whose ``AGES`` (and ``SEXES``)
+  hold it (MTMS on all 26; LDC on the 11-year-olds; IDP and TMA on the 18-year-olds; PROFILE on
+  the 6-, 12- and 18-year-olds; SCOLIOSIS on the 12- and 15-year-old girls, who also get one job
+  per curved spine of the study: a model built for that curve, ``female_12_scoliosis_R40T5-T12``).
 * A process pool over models: each worker loads its model once and builds one
   :class:`~pedspine.statics.static_optimization.StaticOptimization`, reused by every task
   (:meth:`~pedspine.statics.static_optimization.StaticOptimization.with_actuators`).
@@ -42,15 +44,19 @@ LEGACY_ENTRIES = frozenset({RECORDS, "tables", "figures", "report.html"})
 
 @dataclass(frozen=True)
 class Job:
-    """One model's work: (sex, age in years) and the tasks to run (names or task-file paths)."""
+    """One model's work: (sex, age in years), the tasks to run (names or task-file paths) and
+    the model's scoliosis curves (none: the shipped model; :mod:`pedspine.models.scoliosis`)."""
 
     sex: str
     age_years: int
     tasks: tuple[str, ...]
+    spine: tuple = ()
 
     @property
     def model_name(self) -> str:
-        return f"{self.sex}_{self.age_years:02d}"
+        from .scoliosis import spine_suffix
+
+        return f"{self.sex}_{self.age_years:02d}" + spine_suffix(self.spine)
 
 
 @dataclass
@@ -80,18 +86,34 @@ class ValidationRun:
         return [n for n in self.covered if n not in selected]
 
 
-def study_tasks(age_years: int) -> tuple[str, ...]:
-    """The tasks of every study run at ``age_years``, in study order, without repeats."""
+def _runs_on(study, sex: str | None, age_years: int) -> bool:
+    """Whether ``study`` runs on the model of ``sex`` (None: any) and ``age_years``: its
+    ``AGES`` (None: all) and ``SEXES`` (absent: both)."""
+    sexes = getattr(study, "SEXES", None)
+    ages_ok = study.AGES is None or age_years in study.AGES
+    return ages_ok and (sex is None or sexes is None or sex in sexes)
+
+
+def study_tasks(age_years: int, sex: str | None = None) -> tuple[str, ...]:
+    """The tasks of every study run at ``age_years`` (and on ``sex``; None: either), in study
+    order, without repeats."""
     tasks: list[str] = []
     for study in STUDIES:
-        if study.AGES is None or age_years in study.AGES:
+        if _runs_on(study, sex, age_years):
             tasks += [t for t in study.TASKS if t not in tasks]
     return tuple(tasks)
 
 
 def plan(cases: Sequence[tuple[str, int]]) -> list[Job]:
-    """One job per (sex, age) case with its studies' tasks."""
-    return [Job(sex, int(age), study_tasks(int(age))) for sex, age in cases]
+    """One job per (sex, age) case with its studies' tasks, and one per curved spine of a
+    study with spines (``spines()``: the scoliosis study) on that case, with its tasks."""
+    jobs = []
+    for sex, age in cases:
+        jobs.append(Job(sex, int(age), study_tasks(int(age), sex)))
+        for study in STUDIES:
+            if hasattr(study, "spines") and _runs_on(study, sex, int(age)):
+                jobs += [Job(sex, int(age), tuple(study.TASKS), s) for s in study.spines()]
+    return jobs
 
 
 def _load(name: str):
@@ -121,7 +143,7 @@ def run_job(job: Job) -> tuple[str, list[dict], float]:
 
     t0 = time.perf_counter()
     try:
-        model = load_model(job.sex, job.age_years)
+        model = load_model(job.sex, job.age_years, spine=job.spine or None)
         base = StaticOptimization(model)
     except Exception as exc:  # the model itself failed: every task records it
         errors = [TaskError(job.model_name, t, "", type(exc).__name__, str(exc)) for t in job.tasks]
@@ -253,12 +275,21 @@ def _progress(total: int, enabled: bool):
     return tqdm(total=total, unit="model", desc="validate", disable=not enabled, file=sys.stderr)
 
 
+#: a model built for its spine costs about as much as this many tasks (a shipped one loads)
+SPINE_BUILD_TASKS = 10
+
+
+def _job_cost(job: Job) -> int:
+    """Sort key, longest job first: its tasks, and a model build for a curved spine."""
+    return -(len(job.tasks) + (SPINE_BUILD_TASKS if job.spine else 0))
+
+
 def run_jobs(jobs: Sequence[Job], out_dir: Path, *, workers: int, progress: bool) -> tuple:
     """Run the jobs whose chunk is missing; (computed names, reused names)."""
     (out_dir / RECORDS).mkdir(parents=True, exist_ok=True)
     todo = [j for j in jobs if not _done(out_dir, j)]
     reused = [j.model_name for j in jobs if j not in todo]
-    todo.sort(key=lambda j: -len(j.tasks))  # longest first: the pool ends together
+    todo.sort(key=_job_cost)  # longest first: the pool ends together
     computed = []
     with _progress(len(todo), progress) as bar:
         for name, rows, _ in _results(todo, workers):

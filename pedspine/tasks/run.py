@@ -76,6 +76,8 @@ class TaskRecord:
     result: StaticOptimizationResult | None = field(default=None, repr=False, compare=False)
     reserve_flags: tuple[ReserveFlag, ...] = ()  # the reserves ``warnings`` names
     clamps: tuple[PostureClamp, ...] = ()  # the posture values ``warnings`` names
+    #: "ES@T8/T9" -> {"r", "l"}: mean activation of the group's fascicles crossing the level
+    level_activations: dict[str, dict[str, float]] = field(default_factory=dict)
 
     @property
     def solved(self) -> bool:
@@ -90,6 +92,9 @@ class TaskRecord:
         for group, sides in self.group_activations.items():
             for side, a in sides.items():
                 out.append(("muscle_group", group, f"mean_activation_{side}", a, "1"))
+        for where, sides in self.level_activations.items():
+            for side, a in sides.items():
+                out.append(("muscle_level", where, f"mean_activation_{side}", a, "1"))
         for name, force in self.support_forces_N.items():
             for axis, v in zip("xyz", force, strict=True):
                 out.append(("support", name, f"force_{axis}_N", v, "N"))
@@ -185,6 +190,36 @@ def _group_activations(result: StaticOptimizationResult, groups) -> dict:
     return out
 
 
+def _level_activations(model: Model, so: StaticOptimization, result, task: Task) -> dict:
+    """``"ES@T8/T9"`` -> {"r", "l"}: mean activation of each of the task's muscle groups'
+    fascicles that cross each of its ``muscle_levels`` (a moment arm about one of the level's
+    coordinates, :attr:`~pedspine.muscles.geometry.MuscleGeometry.moment_arm_pattern`); NaN
+    where no fascicle of a side crosses."""
+    if not task.muscle_levels:
+        return {}
+    pattern = so.geometry.moment_arm_pattern.tocsc()
+    joints = [model.coordinate(c).joint for c in model.independent_coordinates]
+    taxa = {}
+    for k, name in enumerate(result.muscle_names):
+        try:
+            taxa[k] = muscle_taxon(name)
+        except UnknownNameError:  # a muscle the base models' taxonomy does not list
+            continue
+    out = {}
+    for label in task.muscle_levels:
+        joint = result.spinal_loads.level(label).level
+        columns = [i for i, j in enumerate(joints) if j == joint]
+        crossing = set(pattern[:, columns].tocoo().row.tolist())
+        for group in task.muscle_groups:
+            sides: dict[str, list[float]] = {"r": [], "l": []}
+            for k in sorted(crossing):
+                if k in taxa and taxa[k].group == group:
+                    sides[taxa[k].side].append(float(result.activations[k]))
+            out[f"{group}@{label}"] = {s: float(np.mean(v)) if v else float("nan")
+                                       for s, v in sides.items()}  # fmt: skip
+    return out
+
+
 def _levels(result: StaticOptimizationResult, labels) -> tuple[IntervertebralLoad, ...]:
     if not labels:
         return result.spinal_loads.levels
@@ -264,4 +299,5 @@ def run_task(
         result=result,
         reserve_flags=tuple(result.flagged_reserves(share)) if share is not None else (),
         clamps=tuple(clamped),
+        level_activations=_level_activations(model, so, result, task),
     )

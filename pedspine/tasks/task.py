@@ -158,6 +158,7 @@ class Task:
     spinal_levels: tuple[str, ...]
     muscle_groups: tuple[str, ...]
     strength: StrengthSpec | None
+    muscle_levels: tuple[str, ...] = ()
 
     def posture_row(self, age_years: int | None = None) -> PostureRow:
         """The Tables A6-A8 row for a model of ``age_years`` (None: the last row)."""
@@ -429,4 +430,5 @@ def _task(data: dict, path: Path) -> Task:
         spinal_levels=tuple(outputs.get("spinal_levels", ())),
         muscle_groups=tuple(outputs.get("muscle_groups", ())),
         strength=_strength(data, path, loads),
+        muscle_levels=tuple(outputs.get("muscle_levels", ())),
     )
