@@ -242,7 +242,10 @@ def _add_tasks(sub) -> None:
         "(exit code 1) and the others are listed.",
     )
     p.add_argument(
-        "--study", default=None, choices=["baseline", "MTMS", "LDC", "IDP", "SCOLIOSIS"], help="only this study"
+        "--study",
+        default=None,
+        choices=["baseline", "MTMS", "LDC", "IDP", "SCOLIOSIS"],
+        help="only this study",
     )
     p.add_argument("--tasks-dir", action="append", default=[], metavar="DIR", help=TASKS_DIR_HELP)
     p.set_defaults(func=_tasks)

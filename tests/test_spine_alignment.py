@@ -25,7 +25,13 @@ from pedspine.exceptions import InvalidValueError, SpineInputError, UnknownNameE
 from pedspine.models import paper_tables as pt
 from pedspine.models.pediatric import build_pediatric
 from pedspine.models.recipe import check_offsets, recipe_for, with_offsets
-from pedspine.models.scoliosis import Curve, curve_offsets_deg, read_curves
+from pedspine.models.scoliosis import (
+    Curve,
+    compensation_regions,
+    curve_offsets_deg,
+    read_curves,
+    vertebra_offsets_m,
+)
 from pedspine.models.spine_measures import measure_spine
 from pedspine.statics.standing import relaxed_standing
 
@@ -36,6 +42,7 @@ ZERO_TOL_DEG = 1e-9  # levels without an offset keep LB = AR = 0
 RIGID_TOL = 1e-9  # ribs, sternum, shoulder girdle keep their orientation on their vertebra
 RESERVE_SHARE = 0.01  # as tests/test_pediatric_models.py: reserves below 1 % of body weight
 ENDPLATE_HALF_WIDTH_M = 0.02
+PLUMB_TOL_M = 0.001  # compensation: C7/T1 over L5/S1 (as the issue's 1 mm for centres)
 
 SEX, AGE = "female", 12
 RIGHT_40 = Curve("T5", "T12", "T8", 40.0, "right", 15.0)
@@ -175,7 +182,10 @@ def test_a_curve_is_measured_back(kind):
     assert mine.convex_side == kind and abs(mine.cobb_deg - cobb) < 1e-9, (m.name, mine)
     # the curve's levels carry what the rule gave, the rest none
     recipe = recipe_for(SEX, AGE)
-    want = curve_offsets_deg([curve], recipe.segmental_deg, recipe.sacral_slope_deg)
+    straight = vertebra_offsets_m(model("straight"))
+    want = curve_offsets_deg(
+        [curve], recipe.segmental_deg, recipe.sacral_slope_deg, offsets_m=straight
+    )
     got = levels_zxy(m)
     lb = [got[lv][1] for lv in curve.levels]
     assert max(lb) - min(lb) < LEVEL_TOL_DEG, f"{m.name}: unequal LB shares {lb}"
@@ -185,6 +195,25 @@ def test_a_curve_is_measured_back(kind):
         assert abs(lb_ - w_lb) < LEVEL_TOL_DEG and abs(ar_ - w_ar) < LEVEL_TOL_DEG, (
             f"{m.name} {label}: LB {lb_:.4f} vs {w_lb:.4f}, AR {ar_:.4f} vs {w_ar:.4f}"
         )
+
+
+@pytest.mark.parametrize("kind", ["right", "left", "double"])
+def test_the_trunk_is_brought_back_over_the_pelvis(kind):
+    """Compensation (docs/spine_alignment.md): the C7/T1 joint centre over the L5/S1 one and
+    T1's endplate line level on the PA view, measured here from the placements; the levels
+    above and below the curves bend by equal shares."""
+    m = model(kind)
+    curves = DOUBLE if kind == "double" else [{"right": RIGHT_40, "left": LEFT_40}[kind]]
+    x = placements(m)
+    offset_m = x["head_neck"][2, 3] - x["lumbar5"][2, 3]
+    assert abs(offset_m) < PLUMB_TOL_M, f"{m.name}: C7/T1 {offset_m * 1000:.3f} mm off the CSVL"
+    tilt = frontal_line_deg(x, "T1")
+    assert abs(tilt) < LEVEL_TOL_DEG, f"{m.name}: T1 endplate line {tilt:.4f} deg"
+    got = levels_zxy(m)
+    for region in compensation_regions(curves):
+        lb = [got[lv][1] for lv in region]
+        assert max(lb) - min(lb) < LEVEL_TOL_DEG, f"{m.name}: unequal compensation {lb}"
+        assert abs(lb[0]) > LEVEL_TOL_DEG, f"{m.name}: no compensation over {region}"
 
 
 def test_a_double_curve_is_measured_back_and_the_girl_keeps_her_size():

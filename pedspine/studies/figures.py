@@ -597,6 +597,93 @@ def standing_profile(tables):
     return fig
 
 
+#: the scoliosis figure's columns: quantity -> axis label
+SCOLIOSIS_PANELS = {"compression_N": "compression (N)", "shear_ml_N": "lateral shear (N, + right)",
+                    "moment_x_Nm": "lateral bending moment (N·m)"}  # fmt: skip
+SCOLIOSIS_TASK_STYLE = {"scoliosis_standing_relaxed": "-", "scoliosis_backpack_8kg": "--"}
+
+
+def _scoliosis_levels(ax, t, age: int, quantity: str, colors: dict) -> None:
+    from .scoliosis import LEVELS
+
+    s = t[(t["age_years"] == age) & (t["quantity"] == quantity)]
+    for (curve, task), g in s.groupby(["curve", "task"], sort=False):
+        g = g.set_index("level")
+        x = [float(g["value"].get(lv, np.nan)) for lv in LEVELS]
+        ax.plot(x, np.arange(len(LEVELS)), ls=SCOLIOSIS_TASK_STYLE.get(task, ":"), marker="o",
+                ms=2, color=colors[curve], lw=1)  # fmt: skip
+    if s.empty:
+        _not_run(ax, f"no {age}-year-old girl", value_axis="x")
+    ax.set_yticks(np.arange(len(LEVELS)), LEVELS, fontsize=6)
+    ax.axvline(0, color="0.6", lw=0.6)
+    ax.grid(alpha=0.3)
+
+
+def _scoliosis_ratios(ax, t, age: int, curves: list[str], colors: dict) -> None:
+    s = t[(t["age_years"] == age) & t["quantity"].str.endswith("_ratio_convex_concave")]
+    width = 0.8 / max(1, len(curves))
+    labels = [f"{g} {k}" for g in ("ES", "MF") for k in ("stand", "pack")]
+    for i, curve in enumerate(curves):
+        vals = []
+        for group in ("ES", "MF"):
+            for task in SCOLIOSIS_TASK_STYLE:
+                v = s[(s["curve"] == curve) & (s["task"] == task)
+                      & (s["quantity"] == f"{group}_ratio_convex_concave")]["value"]  # fmt: skip
+                vals.append(float(v.iloc[0]) if len(v) else np.nan)
+        ax.bar(np.arange(4) + (i - (len(curves) - 1) / 2) * width, vals, width,
+               color=colors[curve])  # fmt: skip
+    ax.set_yscale("log")
+    ax.axhline(1.0, color="0.4", lw=0.8, ls=":")
+    ax.set_xticks(np.arange(4), labels, fontsize=7)
+    ax.set_ylabel("convex / concave activation, apex", fontsize=8)
+    if s.empty:
+        _not_run(ax, f"no {age}-year-old girl", value_axis=None)
+
+
+def _scoliosis_flagged(tables) -> str:
+    from .scoliosis import TASKS
+
+    w = tables.get("warnings")
+    if w is None or w.empty:
+        return "none"
+    w = w[w["task"].isin(list(TASKS))]
+    return "; ".join(f"{r.model} {r.task.replace('scoliosis_', '')} ({r.n_warnings})"
+                     for r in w.itertuples()) or "none"  # fmt: skip
+
+
+def scoliosis(tables):
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    from .scoliosis import AGES
+
+    plt = _plt()
+    t = tables.get("SCOLIOSIS")
+    fig, axes = plt.subplots(len(AGES), 4, figsize=(13, 8.5), sharey="col")
+    curves = list(dict.fromkeys(t["curve"])) if t is not None and len(t) else []
+    cmap = plt.get_cmap("viridis")
+    colors = {c: cmap(i / max(1, len(curves) - 1)) for i, c in enumerate(curves)}
+    for row, age in zip(axes, AGES, strict=True):
+        for ax, (quantity, label) in zip(row[:3], SCOLIOSIS_PANELS.items(), strict=True):
+            _scoliosis_levels(ax, t, age, quantity, colors)
+            ax.set_xlabel(label, fontsize=8)
+            ax.set_title(f"girl, {age} y", fontsize=9)
+        _scoliosis_ratios(row[3], t, age, curves, colors)
+    for ax in axes[0][:3]:  # cranial levels on top (the columns share their y axis)
+        ax.invert_yaxis()
+    handles = [Patch(color=colors[c], label=c) for c in curves]
+    handles += [Line2D([], [], color="0.3", ls=ls, label=task.replace("scoliosis_", ""))
+                for task, ls in SCOLIOSIS_TASK_STYLE.items()]  # fmt: skip
+    _footnote(fig, "Curves: right thoracic T5-T12 (apex T8) and left thoracolumbar T11-L3 (apex "
+              "L1), apical rotation 3/8 of the Cobb angle (pedspine's choice), trunk "
+              "compensated (C7/T1 over L5/S1). Apex: the disc caudal to the apex vertebra. "
+              "Reserves flagged (check(), tables/warnings.csv): " + _scoliosis_flagged(tables)
+              + ". " + NOT_AVAILABLE.format("spinal loads and convex/concave EMG ratios in "
+              "idiopathic scoliosis that we can cite exactly"))  # fmt: skip
+    _top_legend(fig, handles, 7, bottom=0.08)
+    return fig
+
+
 #: file stem -> (function, caption)
 FIGURES = {
     "fig1_mtms_standing": (mtms_standing, "Standing trunk extensor and flexor strength by "
@@ -620,4 +707,8 @@ FIGURES = {
     "fig8_standing_profile": (standing_profile, "Compression at all 17 levels in relaxed "
                               "standing, in body weights, 6-, 12- and 18-year-olds, with the "
                               "in vivo value that can be cited."),
+    "fig9_scoliosis": (scoliosis, "Scoliotic girls (12 and 15 y): compression, lateral shear "
+                       "and lateral bending moment at every level in relaxed standing (solid) "
+                       "and with an 8 kg backpack (dashed), and the convex/concave activation "
+                       "ratio of erector spinae and multifidus at the apex (log scale)."),
 }  # fmt: skip

@@ -61,6 +61,13 @@ joint to ground (<code>docs/tasks.md</code>); the step protocol's outcome is der
 from the feasible interval of the force (two LPs at most, <code>docs/validation.md</code>). A
 model that cannot hold the pose without any test force is reported as
 <code>infeasible at 0 N</code> (no strength: NaN in the tables, not drawn in the figures).</li>
+<li>SCOLIOSIS is not one of the paper's studies (issue 21): girls of 12 and 15 with a right
+thoracic curve (T5-T12, apex T8) of 0, 20, 40, 60 deg and a left thoracolumbar one (T11-L3, apex
+L1, 40 deg), the trunk compensated over the pelvis; the distribution of a Cobb angle over the
+levels and the apical rotation (3/8 of the Cobb angle) are pedspine's assumptions, not
+literature rules (<code>docs/spine_alignment.md</code>). No in vivo value is compared: no
+published spinal load or convex/concave EMG ratio in idiopathic scoliosis that we can cite
+exactly (source and place in it) was available.</li>
 <li>TMA fascicles (<code>tables/tma_fascicles.csv</code>): Schultz et al. 1982's electrode
 sites are not available to us; the choices and reasons are listed below.</li>
 </ul>"""
@@ -140,6 +147,10 @@ def summaries(tables) -> dict[str, tuple[str, object]]:
         "tma": ("TMA: activation, % of relaxed standing", _flat(tma)),
         "profile": ("Relaxed standing: compression in body weights at every level, by sex and "
                     "age", _flat(profile)),
+        "scoliosis": ("Scoliosis: per girl and curve, the apical level's convex/concave "
+                      "activation ratio of ES and MF, and the largest compression, lateral shear "
+                      "and lateral bending moment along the spine (all levels: "
+                      "tables/scoliosis.csv)", scoliosis_summary(tables["SCOLIOSIS"])),
         "in_vivo": ("Every public in vivo value beside the model (mean, min, max of the models "
                     "of its sex and ages; ratio model / in vivo; within: all models inside a "
                     "range), or why it is not compared", tables["in_vivo"][IN_VIVO_COLUMNS]),
@@ -155,6 +166,31 @@ def summaries(tables) -> dict[str, tuple[str, object]]:
         "study_sex_weights": ("Male:female weights (tables/study_sex_weights.csv)",
                               pd.DataFrame(load_table("study_sex_weights"))),
     }  # fmt: skip
+
+
+def scoliosis_summary(table):
+    """The SCOLIOSIS table in short: one row per girl, curve and task with the apex ratios and
+    the largest |compression|, |lateral shear| and |lateral bending moment| (with its level)."""
+    import pandas as pd
+
+    rows = []
+    keys = ["age_years", "curve", "cobb_deg", "task"]
+    for key, g in table.groupby(keys, sort=False):
+        row = dict(zip(keys, key, strict=True))
+        row["task"] = str(row["task"]).replace("scoliosis_", "")
+        for q in ("ES_ratio_convex_concave", "MF_ratio_convex_concave"):
+            v = g[g["quantity"] == q]
+            row[q.replace("_convex_concave", "")] = float(v["value"].iloc[0]) if len(v) else None
+            if len(v):
+                row["apex"] = v["level"].iloc[0]
+        for q in ("compression_N", "shear_ml_N", "moment_x_Nm"):
+            v = g[g["quantity"] == q]
+            if len(v):
+                i = v["value"].astype(float).abs().idxmax()
+                row[f"max |{q}|"] = abs(float(v.loc[i, "value"]))
+                row[f"{q} at"] = v.loc[i, "level"]
+        rows.append(row)
+    return pd.DataFrame(rows)
 
 
 def _table_html(name: str, caption: str, frame) -> str:
@@ -201,7 +237,7 @@ def _header(run) -> str:
         f"tasks.</p><p>This report and the tables cover every finished model in the folder, "
         f"{html.escape(coverage_text(run))}.</p><p>Software: {_versions()}</p>"
         "<p>CSV tables beside this file: tables/mtms.csv, ldc.csv, idp.csv, tma.csv, "
-        "profile.csv, failures.csv, warnings.csv (tidy: sex, age, task, level or "
+        "profile.csv, scoliosis.csv, failures.csv, warnings.csv (tidy: sex, age, task, level or "
         "muscle_group, quantity, value, unit, status); in_vivo.csv and correlations.csv (the "
         "in vivo comparison).</p>"
     )
