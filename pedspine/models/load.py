@@ -122,7 +122,9 @@ def load_model(
     if curves:
         name += "_scoliosis_" + "_".join(c.label() for c in curves)
     build = build_pediatric(recipe, name)
-    conversion = build.conversion
-    model = Model.from_documents(conversion.urdf, conversion.sidecar, check_schema=False)
+    model = build.loaded_model
+    if model is None:
+        conversion = build.conversion
+        model = Model.from_documents(conversion.urdf, conversion.sidecar, check_schema=False)
     model.age_years = recipe.age_years
     return model

@@ -24,9 +24,19 @@ The two amplitudes of each curve are then scaled so that the model, measured as 
 would (:mod:`.spine_measures`: endplate lines on the frontal projection, the apex's transverse
 rotation), shows exactly the given Cobb angle and apical rotation despite the sagittal curves
 (kyphosis, lordosis) the levels already have: the rule fixes the shape, the measure the size.
-Levels outside every curve keep LB = AR = 0: there is no compensatory curve and the trunk above
-a curve is not brought back over the pelvis (head and gaze compensation are not modelled yet);
-the C7/T1 plumb line offset is measured and reported instead.
+**Compensation** (:func:`curve_offsets_deg` with ``offsets_m``, as :func:`pedspine.load_model`
+builds every scoliosis; a geometric rule, pedspine's choice): a standing patient keeps the head
+over the pelvis with the gaze level. The levels outside every curve bend laterally to do so,
+by an equal share per level in each of two regions, the levels below the lowest curve (down to
+L5/S1) and those above the highest (up to T1/T2), the two amounts solved with the curves so that
+the C7/T1 joint centre lies over the L5/S1 one (C7 plumb line on the centre sacral vertical
+line) and T1's endplate line is level on the postero-anterior view (the head, which keeps its
+ground orientation, then sits straight on it). A curve from T1 has no levels above: only the
+plumb line is met. The compensating levels keep AR = 0; the compensation is reported in the
+model card's change list. The geometry (each vertebra's joint-to-joint vector in its own
+frame, :func:`vertebra_offsets_m`) is the straight shipped model's of the age: alignment turns
+joint frames and does not move joint centres in their bodies, and the spine's segments scale
+alike, so the built model meets both conditions (measured: C7/T1 within 1e-9 mm).
 """
 
 from __future__ import annotations

@@ -620,7 +620,7 @@ def _scoliosis_levels(ax, t, age: int, quantity: str, colors: dict) -> None:
 
 
 def _scoliosis_ratios(ax, t, age: int, curves: list[str], colors: dict) -> None:
-    s = t[(t["age_years"] == age) & t["quantity"].str.endswith("_ratio_convex_concave")]
+    s = t[(t["age_years"] == age) & t["quantity"].astype(str).str.endswith("_ratio_convex_concave")]
     width = 0.8 / max(1, len(curves))
     labels = [f"{g} {k}" for g in ("ES", "MF") for k in ("stand", "pack")]
     for i, curve in enumerate(curves):
@@ -663,6 +663,11 @@ def scoliosis(tables):
     curves = list(dict.fromkeys(t["curve"])) if t is not None and len(t) else []
     cmap = plt.get_cmap("viridis")
     colors = {c: cmap(i / max(1, len(curves) - 1)) for i, c in enumerate(curves)}
+    if not curves:
+        for ax in axes.ravel():
+            _not_run(ax, "no 12- or 15-year-old girl")
+        _footnote(fig, "Scoliotic girls: " + NOT_RUN)
+        return fig
     for row, age in zip(axes, AGES, strict=True):
         for ax, (quantity, label) in zip(row[:3], SCOLIOSIS_PANELS.items(), strict=True):
             _scoliosis_levels(ax, t, age, quantity, colors)

@@ -173,8 +173,10 @@ def scoliosis_summary(table):
     the largest |compression|, |lateral shear| and |lateral bending moment| (with its level)."""
     import pandas as pd
 
-    rows = []
+    rows: list[dict] = []
     keys = ["age_years", "curve", "cobb_deg", "task"]
+    if table.empty:
+        return pd.DataFrame(columns=keys)
     for key, g in table.groupby(keys, sort=False):
         row = dict(zip(keys, key, strict=True))
         row["task"] = str(row["task"]).replace("scoliosis_", "")

@@ -69,6 +69,8 @@ class BaseModelBuild:
     changes: list[Change]
     conversion: Conversion
     report: dict[str, Any] = field(default_factory=dict)
+    #: ``conversion`` loaded in Pinocchio (the model the checks measured), when kept
+    loaded_model: Model | None = field(default=None, repr=False, compare=False)
 
     def files(self) -> dict[str, str]:
         """File name -> text of everything the build writes."""
@@ -249,7 +251,7 @@ def finish_build(
     _check(name, "floor height (m)", st.floor_m, 0.0, STATURE_TOL_M)
     _check(name, "total mass (kg)", loaded_model.total_mass_kg(), subject.mass_kg, MASS_TOL_KG)
     report = build_report(name, model, subject, changes, conv, loaded_model, st)
-    return BaseModelBuild(name, model, subject, changes, conv, report)
+    return BaseModelBuild(name, model, subject, changes, conv, report, loaded_model)
 
 
 def reference_ratio(quantity: str) -> float:
