@@ -663,10 +663,13 @@ def scoliosis(tables):
     curves = list(dict.fromkeys(t["curve"])) if t is not None and len(t) else []
     cmap = plt.get_cmap("viridis")
     colors = {c: cmap(i / max(1, len(curves) - 1)) for i, c in enumerate(curves)}
+    task_handles = [Line2D([], [], color="0.3", ls=ls, label=task.replace("scoliosis_", ""))
+                    for task, ls in SCOLIOSIS_TASK_STYLE.items()]  # fmt: skip
     if not curves:
         for ax in axes.ravel():
             _not_run(ax, "no 12- or 15-year-old girl")
         _footnote(fig, "Scoliotic girls: " + NOT_RUN)
+        _top_legend(fig, task_handles, 2, bottom=0.08)
         return fig
     for row, age in zip(axes, AGES, strict=True):
         for ax, (quantity, label) in zip(row[:3], SCOLIOSIS_PANELS.items(), strict=True):
@@ -676,9 +679,7 @@ def scoliosis(tables):
         _scoliosis_ratios(row[3], t, age, curves, colors)
     for ax in axes[0][:3]:  # cranial levels on top (the columns share their y axis)
         ax.invert_yaxis()
-    handles = [Patch(color=colors[c], label=c) for c in curves]
-    handles += [Line2D([], [], color="0.3", ls=ls, label=task.replace("scoliosis_", ""))
-                for task, ls in SCOLIOSIS_TASK_STYLE.items()]  # fmt: skip
+    handles = [Patch(color=colors[c], label=c) for c in curves] + task_handles
     _footnote(fig, "Curves: right thoracic T5-T12 (apex T8) and left thoracolumbar T11-L3 (apex "
               "L1), apical rotation 3/8 of the Cobb angle (pedspine's choice), trunk "
               "compensated (C7/T1 over L5/S1). Apex: the disc caudal to the apex vertebra. "
