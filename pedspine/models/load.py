@@ -3,26 +3,40 @@
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from pathlib import Path
 
 from ..data import shipped_models
 from ..model import Model
 from .pediatric import build_pediatric, model_name
 from .plausible import check_subject_size
+from .recipe import Recipe, recipe_for, with_offsets
 from .recipe import check_offsets as recipe_offsets
-from .recipe import recipe_for, with_offsets
+from .sagittal import Sagittal, pelvis_deg, sagittal_offsets_deg
 from .scoliosis import (
     Curve,
-    as_curves,
     compensation_regions,
     curve_offsets_deg,
     vertebra_offsets_m,
 )
+from .spine_input import SpineSpec, as_spine
 
 
 def subject_model_name(sex: str, age_years: float, height_m: float, mass_kg: float) -> str:
     """Name of a subject model, e.g. ``male_10_1.452m_38.1kg``."""
     return f"{model_name(sex, age_years)}_{height_m:.3f}m_{mass_kg:.1f}kg"
+
+
+def with_sagittal(recipe: Recipe, sagittal: Sagittal) -> Recipe:
+    """``recipe`` with a sagittal profile (:mod:`pedspine.models.sagittal`): the kyphosis and
+    lordosis differences shared per level, the pelvis's PT, SS and PI replaced."""
+    pt, ss, pi = pelvis_deg(sagittal, recipe.pelvic_tilt_deg, recipe.sacral_slope_deg)
+    offsets = sagittal_offsets_deg(sagittal, recipe.segmental_deg)
+    why = "sagittal profile " + ", ".join(f"{k} {v:g}" for k, v in sagittal.given().items())
+    out = with_offsets(recipe, offsets, why) if offsets else recipe
+    if not offsets:
+        out = replace(out, basis=f"{recipe.basis}; {why}")
+    return replace(out, pelvic_tilt_deg=pt, sacral_slope_deg=ss, pelvic_incidence_deg=pi)
 
 
 def _straight(sex: str, age_years: float) -> Model:
@@ -55,7 +69,7 @@ def load_model(
     mass_kg: float | None = None,
     alignment_offset_deg: Mapping[str, float] | None = None,
     allow_unusual_size: bool = False,
-    spine: str | Path | Curve | Sequence[Curve] | None = None,
+    spine: str | Path | Curve | Sagittal | Sequence[Curve | Sagittal] | SpineSpec | None = None,
 ) -> Model:
     """The pediatric model of ``sex`` ("male" or "female") and ``age_years`` (6-18).
 
@@ -72,7 +86,10 @@ def load_model(
     default, flexion-extension; signs in :mod:`pedspine.models.alignment`). ``spine`` (a
     ``.toml``/``.csv`` file of curves or :class:`~pedspine.models.scoliosis.Curve` objects)
     gives a scoliosis: its Cobb angles and apical rotations are distributed over the curves'
-    levels (:mod:`pedspine.models.scoliosis`, ``docs/spine_alignment.md``). Every model keeps
+    levels (:mod:`pedspine.models.scoliosis`, ``docs/spine_alignment.md``) and the trunk is
+    compensated over the pelvis; a :class:`~pedspine.models.sagittal.Sagittal` profile (or the
+    file's ``[sagittal]`` table) sets the T4-T12 kyphosis, L1-S1 lordosis and the pelvis's
+    incidence, tilt and sacral slope (:mod:`pedspine.models.sagittal`). Every model keeps
     the base models' markers (``vertex`` included); the model's ``age_years`` is set.
 
     Raises:
@@ -82,9 +99,11 @@ def load_model(
             (with the range and a hint such as "did you give centimetres?"), before any work.
         UnknownNameError: an offset for an unknown level or axis.
         SpineInputError: a curve with an unknown vertebra, a Cobb angle outside 0-90 deg, end
-            vertebrae out of order..., before any work.
+            vertebrae out of order, a sagittal angle out of range or PI != PT + SS..., before
+            any work.
     """
-    curves = as_curves(spine)
+    given = as_spine(spine)
+    curves = given.curves
     if not allow_unusual_size and (height_m is not None or mass_kg is not None):
         check_subject_size(sex, age_years, height_m, mass_kg)
     recipe = recipe_for(
@@ -94,6 +113,9 @@ def load_model(
         mass_kg=mass_kg,
         alignment_offset_deg=alignment_offset_deg,
     )
+    sagittal = given.sagittal if given.sagittal and given.sagittal.given() else None
+    if sagittal is not None:
+        recipe = with_sagittal(recipe, sagittal)
     if curves:
         offsets = curve_offsets_deg(
             curves,
@@ -106,7 +128,7 @@ def load_model(
         recipe = with_offsets(recipe, offsets, _why(curves, offsets))
     name = model_name(recipe.sex, recipe.age_years)
     custom = (
-        height_m is not None or mass_kg is not None or bool(alignment_offset_deg) or bool(curves)
+        height_m is not None or mass_kg is not None or bool(alignment_offset_deg) or bool(given)
     )
     if not custom and name in shipped_models():
         model = Model.shipped(name)
@@ -119,6 +141,8 @@ def load_model(
         name += "_aligned_" + "_".join(
             f"{k.replace('/', '').replace('.', '')}{v:+g}" for k, v in given
         )
+    if sagittal is not None:
+        name += "_sagittal_" + sagittal.label()
     if curves:
         name += "_scoliosis_" + "_".join(c.label() for c in curves)
     build = build_pediatric(recipe, name)

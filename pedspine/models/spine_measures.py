@@ -18,6 +18,12 @@ tilt, so ground's planes are the radiographs' planes):
 - **axial rotation** of a vertebra: the angle of its anterior axis x projected on the transverse
   plane (x-z) from ground x, positive turning to the left (as AR); a curve's **apical
   rotation** is the apex vertebra's, positive towards the convex side;
+- **kyphosis and lordosis** on the lateral view (the sagittal plane x-y): a vertebra's endplate
+  line is its anterior axis projected there; T4-T12 kyphosis is the angle of T12's line minus
+  T4's (positive kyphotic), L1-S1 lordosis L1's line minus the sacral endplate line (the two
+  sacral endplate markers; positive lordotic);
+- **C7/T1 plumb line sagittal offset**: the C7/T1 joint centre's anterior (x) distance from the
+  L5/S1 joint centre (the models have no posterosuperior corner of S1);
 - **C7/T1 plumb line coronal offset**: the lateral (z) distance of the C7/T1 joint centre (the
   ``head_neck`` body origin) from the centre sacral vertical line through the L5/S1 joint centre
   (the ``lumbar5`` origin), positive to the right.
@@ -92,6 +98,9 @@ class SpineMeasures:
         vertebra_tilt_deg: vertebra -> frontal endplate tilt (deg, + right end lower).
         curves: the requested curves measured.
         c7_coronal_offset_m: C7/T1 plumb line from the centre sacral vertical line (m, + right).
+        thoracic_kyphosis_deg, lumbar_lordosis_deg: T4-T12 kyphosis and L1-S1 lordosis on the
+            lateral view (module docstring; NaN without the sacral endplate markers).
+        c7_sagittal_offset_m: the C7/T1 joint centre in front of the L5/S1 one (m, + anterior).
     """
 
     levels_deg: dict[str, tuple[float, float, float]]
@@ -99,6 +108,9 @@ class SpineMeasures:
     vertebra_tilt_deg: dict[str, float]
     curves: tuple[CurveMeasure, ...]
     c7_coronal_offset_m: float
+    thoracic_kyphosis_deg: float = float("nan")
+    lumbar_lordosis_deg: float = float("nan")
+    c7_sagittal_offset_m: float = float("nan")
 
 
 def vertebra_orientations(model: Model) -> dict[str, np.ndarray]:
@@ -140,6 +152,7 @@ def measure_spine(model: Model, curves: Iterable[object] = ()) -> SpineMeasures:
     rotations = vertebra_orientations(model)
     x = model.body_placements(model.pose())
     offset = float(x[C7_T1_BODY][2, 3] - x[L5_S1_BODY][2, 3])
+    markers = model.marker_positions(model.pose())
     return SpineMeasures(
         levels_deg=_levels_deg(model),
         vertebra_rotation_deg={v: axial_rotation_deg(r) for v, r in rotations.items()},
@@ -149,4 +162,26 @@ def measure_spine(model: Model, curves: Iterable[object] = ()) -> SpineMeasures:
             for c in curves
         ),
         c7_coronal_offset_m=offset,
+        thoracic_kyphosis_deg=lateral_view_deg(rotations["T12"])
+        - lateral_view_deg(rotations["T4"]),
+        lumbar_lordosis_deg=lateral_view_deg(rotations["L1"]) - sacral_endplate_deg(markers),
+        c7_sagittal_offset_m=float(x[C7_T1_BODY][0, 3] - x[L5_S1_BODY][0, 3]),
     )
+
+
+def lateral_view_deg(rotation: np.ndarray) -> float:
+    """Angle (deg) of a vertebra's endplate line on the lateral view: its anterior axis x
+    projected on the sagittal plane (x-y) from the horizontal, positive turned up."""
+    x = np.asarray(rotation, dtype=float)[:, 0]
+    return math.degrees(math.atan2(float(x[1]), float(x[0])))
+
+
+def sacral_endplate_deg(markers: Mapping[str, np.ndarray]) -> float:
+    """The sacral endplate line on the lateral view (deg, positive turned up: minus the sacral
+    slope), from the endplate markers (:mod:`pedspine.models.alignment`); NaN without them."""
+    from .alignment import ENDPLATE_MARKERS
+
+    if not all(m in markers for m in ENDPLATE_MARKERS):
+        return float("nan")
+    a, p = (markers[m] for m in ENDPLATE_MARKERS)
+    return math.degrees(math.atan2(float(a[1] - p[1]), float(a[0] - p[0])))
