@@ -23,6 +23,7 @@ from scipy.spatial.transform import Rotation
 from pedspine import Model, load_model
 from pedspine.exceptions import InvalidValueError, SpineInputError, UnknownNameError
 from pedspine.models import paper_tables as pt
+from pedspine.models.catalogue import write_model
 from pedspine.models.pediatric import build_pediatric
 from pedspine.models.recipe import check_offsets, recipe_for, with_offsets
 from pedspine.models.scoliosis import (
@@ -316,19 +317,16 @@ def test_a_left_curve_mirrors_a_right_ones_loads_within_1e_6():
 @requires_opensim
 @pytest.mark.opensim
 def test_opensim_measures_the_same_curve(tmp_path):
-    """The scoliotic model's .osim in OpenSim 4.6 at its default pose: body placements equal
-    the URDF + sidecar's, and the Cobb angle measured on OpenSim's vertebrae is the input's."""
+    """The scoliotic model's written .osim (write_model) in OpenSim 4.6 at its default pose:
+    body placements equal the written URDF + sidecar's, and the Cobb angle measured on
+    OpenSim's vertebrae is the input's."""
     from test_osim_vs_opensim import pose_both
 
     from pedspine.osim.peer import OpenSimPeer
 
-    recipe = recipe_for(SEX, AGE)
-    offsets = curve_offsets_deg([RIGHT_40], recipe.segmental_deg, recipe.sacral_slope_deg)
-    build = build_pediatric(with_offsets(recipe, offsets, "scoliosis"), "scoliotic")
-    files = build.files()
-    (tmp_path / "scoliotic.osim").write_text(files["scoliotic.osim"])
-    peer = OpenSimPeer(tmp_path / "scoliotic.osim")
-    m = Model.from_documents(build.conversion.urdf, build.conversion.sidecar, check_schema=False)
+    folder = write_model(tmp_path, SEX, AGE, spine=[RIGHT_40])
+    peer = OpenSimPeer(folder / f"{folder.name}.osim")
+    m = Model.load(folder / f"{folder.name}.sidecar.json", check_schema=False)
     q, _, data = pose_both(m, peer, {})
     ours, theirs = m.body_placements(q, data), peer.body_placements()
     worst = max(float(np.abs(ours[b] - theirs[b]).max()) for b in m.bodies)
@@ -336,6 +334,23 @@ def test_opensim_measures_the_same_curve(tmp_path):
     tilt = {v: frontal_line_deg(theirs, v) for v in (RIGHT_40.upper_end, RIGHT_40.lower_end)}
     cobb = abs(tilt[RIGHT_40.upper_end] - tilt[RIGHT_40.lower_end])
     assert abs(cobb - RIGHT_40.cobb_deg) < COBB_TOL_DEG, f"OpenSim measures Cobb {cobb:.4f} deg"
+
+
+def test_a_spine_model_is_written_with_its_card(tmp_path):
+    """write_model: the files of the model load_model builds, the card with the spine as
+    measured back (the Cobb angle and rotation given, C7/T1 over the sacrum)."""
+    folder = write_model(tmp_path, SEX, AGE, spine=[RIGHT_40])
+    assert folder.name == model("right").name
+    names = {p.name for p in folder.iterdir()}
+    for suffix in (".urdf", ".sidecar.json", ".osim", ".card.md", ".build_report.json"):
+        assert folder.name + suffix in names, names
+    written = Model.load(folder / f"{folder.name}.sidecar.json", check_schema=False)
+    a, b = placements(written), placements(model("right"))
+    worst = max(float(np.abs(a[k] - b[k]).max()) for k in b)
+    assert worst < 1e-9, f"{folder.name}: written model differs by {worst}"
+    card = (folder / f"{folder.name}.card.md").read_text()
+    assert "| T5-T12 (apex T8) | 40.00 | right | 15.00 |" in card, card[-600:]
+    assert "C7/T1 plumb line +0.00 mm to the right" in card, card[-600:]
 
 
 # --- bad input ----------------------------------------------------------------------------------

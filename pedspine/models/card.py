@@ -125,3 +125,30 @@ def model_card(model: Model, urdf_text: str, recipe: Recipe) -> str:
         "",
     ]
     return "\n".join(lines)
+
+
+def spine_section(model: Model, curves=()) -> str:
+    """The card's section on a subject's spine (``curves``: the given scoliotic curves), as
+    the model measures itself back (:func:`pedspine.models.spine_measures.measure_spine`)."""
+    from .spine_measures import measure_spine
+
+    m = measure_spine(model, curves)
+    coronal_mm, sagittal_mm = (round(v * 1000, 2) + 0.0  # no "-0.00"
+                               for v in (m.c7_coronal_offset_m, m.c7_sagittal_offset_m))  # fmt: skip
+    rows = [(f"{c.upper_end}-{c.lower_end} (apex {c.apex})", f"{c.cobb_deg:.2f}", c.convex_side,
+             f"{c.apical_rotation_deg:.2f}") for c in m.curves]  # fmt: skip
+    lines = [
+        "## The spine, measured back",
+        "",
+        f"T4-T12 kyphosis {m.thoracic_kyphosis_deg:.2f} deg, L1-S1 lordosis "
+        f"{m.lumbar_lordosis_deg:.2f} deg (lateral view); C7/T1 plumb line "
+        f"{coronal_mm:+.2f} mm to the right of and "
+        f"{sagittal_mm:+.2f} mm in front of the L5/S1 joint centre "
+        "(docs/spine_alignment.md).",
+        "",
+    ]
+    if rows:
+        lines += _table(("curve", "Cobb angle (deg)", "convex side", "apical rotation (deg)"),
+                        rows)  # fmt: skip
+        lines.append("")
+    return "\n".join(lines)

@@ -18,7 +18,7 @@ from ..data import urdf_dir
 from ..exceptions import InvalidValueError
 from ..osim.files import write_all_or_nothing
 from .base.build import loaded
-from .card import model_card
+from .card import model_card, spine_section
 from .paper_tables import AGES_YEARS, SEXES
 from .pediatric import build_pediatric, model_name
 from .recipe import check_sex, recipe_for
@@ -41,6 +41,36 @@ def model_files_text(sex: str, age_years: float) -> tuple[str, dict[str, str]]:
     licence = urdf_dir() / "base" / f"adult_{sex}" / "LICENSE"
     files["LICENSE"] = licence.read_text(encoding="utf-8")
     return build.name, files
+
+
+def subject_files_text(sex: str, age_years: float, **kwargs) -> tuple[str, dict[str, str]]:
+    """(name, file name -> text) of the model :func:`~pedspine.load_model` builds for these
+    arguments (``height_m``, ``mass_kg``, ``alignment_offset_deg``, ``allow_unusual_size``,
+    ``spine``), with its model card (a spine given: the spine as measured back) and ``.osim``."""
+    from .load import subject_recipe
+    from .spine_input import as_spine
+
+    recipe, name, _ = subject_recipe(sex, age_years, **kwargs)
+    build = build_pediatric(recipe, name)
+    files = build.files()
+    model = build.loaded_model or loaded(build.model)[0]
+    card = model_card(model, files[f"{name}.urdf"], recipe)
+    if kwargs.get("spine") is not None:
+        card += "\n" + spine_section(model, as_spine(kwargs["spine"]).curves)
+    files[f"{name}.card.md"] = card
+    licence = urdf_dir() / "base" / f"adult_{recipe.sex}" / "LICENSE"
+    files["LICENSE"] = licence.read_text(encoding="utf-8")
+    return name, files
+
+
+def write_model(out_dir: str | Path, sex: str, age_years: float, **kwargs) -> Path:
+    """Build the model :func:`~pedspine.load_model` builds for these arguments and write its
+    files (URDF, sidecar, ``.osim``, build report, model card, licence) into
+    ``out_dir/NAME/``, all or nothing; the folder. Every input is checked before any work."""
+    name, files = subject_files_text(sex, age_years, **kwargs)
+    folder = Path(out_dir) / name
+    write_all_or_nothing(folder, files)
+    return folder
 
 
 def _build_one(case: tuple[str, int]) -> tuple[str, dict[str, str]]:

@@ -61,6 +61,58 @@ def _why(curves, offsets: Mapping[str, float]) -> str:
     return text + "; compensation (LB, equal share per level): " + ", ".join(parts)
 
 
+def subject_recipe(
+    sex: str,
+    age_years: float,
+    *,
+    height_m: float | None = None,
+    mass_kg: float | None = None,
+    alignment_offset_deg: Mapping[str, float] | None = None,
+    allow_unusual_size: bool = False,
+    spine=None,
+) -> tuple[Recipe, str, bool]:
+    """(recipe, model name, whether it differs from the tables' model) of :func:`load_model`'s
+    arguments, every input checked (the same errors, before any work)."""
+    spec = as_spine(spine)
+    curves = spec.curves
+    if not allow_unusual_size and (height_m is not None or mass_kg is not None):
+        check_subject_size(sex, age_years, height_m, mass_kg)
+    recipe = recipe_for(
+        sex,
+        age_years,
+        height_m=height_m,
+        mass_kg=mass_kg,
+        alignment_offset_deg=alignment_offset_deg,
+    )
+    sagittal = spec.sagittal if spec.sagittal and spec.sagittal.given() else None
+    if sagittal is not None:
+        recipe = with_sagittal(recipe, sagittal)
+    if curves:
+        offsets = curve_offsets_deg(
+            curves,
+            recipe.segmental_deg,
+            recipe.sacral_slope_deg,
+            recipe.lateral_bending_deg,
+            recipe.axial_rotation_deg,
+            offsets_m=vertebra_offsets_m(_straight(recipe.sex, recipe.age_years)),
+        )
+        recipe = with_offsets(recipe, offsets, _why(curves, offsets))
+    name = model_name(recipe.sex, recipe.age_years)
+    custom = height_m is not None or mass_kg is not None or bool(alignment_offset_deg) or bool(spec)
+    if height_m is not None or mass_kg is not None:
+        name = subject_model_name(recipe.sex, recipe.age_years, recipe.stature_m, recipe.mass_kg)
+    if alignment_offset_deg:
+        keys = sorted(recipe_offsets(alignment_offset_deg).items())
+        name += "_aligned_" + "_".join(
+            f"{k.replace('/', '').replace('.', '')}{v:+g}" for k, v in keys
+        )
+    if sagittal is not None:
+        name += "_sagittal_" + sagittal.label()
+    if curves:
+        name += "_scoliosis_" + "_".join(c.label() for c in curves)
+    return recipe, name, custom
+
+
 def load_model(
     sex: str,
     age_years: float,
@@ -102,49 +154,19 @@ def load_model(
             vertebrae out of order, a sagittal angle out of range or PI != PT + SS..., before
             any work.
     """
-    given = as_spine(spine)
-    curves = given.curves
-    if not allow_unusual_size and (height_m is not None or mass_kg is not None):
-        check_subject_size(sex, age_years, height_m, mass_kg)
-    recipe = recipe_for(
+    recipe, name, custom = subject_recipe(
         sex,
         age_years,
         height_m=height_m,
         mass_kg=mass_kg,
         alignment_offset_deg=alignment_offset_deg,
-    )
-    sagittal = given.sagittal if given.sagittal and given.sagittal.given() else None
-    if sagittal is not None:
-        recipe = with_sagittal(recipe, sagittal)
-    if curves:
-        offsets = curve_offsets_deg(
-            curves,
-            recipe.segmental_deg,
-            recipe.sacral_slope_deg,
-            recipe.lateral_bending_deg,
-            recipe.axial_rotation_deg,
-            offsets_m=vertebra_offsets_m(_straight(recipe.sex, recipe.age_years)),
-        )
-        recipe = with_offsets(recipe, offsets, _why(curves, offsets))
-    name = model_name(recipe.sex, recipe.age_years)
-    custom = (
-        height_m is not None or mass_kg is not None or bool(alignment_offset_deg) or bool(given)
+        allow_unusual_size=allow_unusual_size,
+        spine=spine,
     )
     if not custom and name in shipped_models():
         model = Model.shipped(name)
         model.age_years = recipe.age_years
         return model
-    if height_m is not None or mass_kg is not None:
-        name = subject_model_name(recipe.sex, recipe.age_years, recipe.stature_m, recipe.mass_kg)
-    if alignment_offset_deg:
-        given = sorted(recipe_offsets(alignment_offset_deg).items())
-        name += "_aligned_" + "_".join(
-            f"{k.replace('/', '').replace('.', '')}{v:+g}" for k, v in given
-        )
-    if sagittal is not None:
-        name += "_sagittal_" + sagittal.label()
-    if curves:
-        name += "_scoliosis_" + "_".join(c.label() for c in curves)
     build = build_pediatric(recipe, name)
     model = build.loaded_model
     if model is None:
