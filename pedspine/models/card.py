@@ -133,8 +133,8 @@ def spine_section(model: Model, curves=()) -> str:
     from .spine_measures import measure_spine
 
     m = measure_spine(model, curves)
-    coronal_mm, sagittal_mm = (round(v * 1000, 2) + 0.0  # no "-0.00"
-                               for v in (m.c7_coronal_offset_m, m.c7_sagittal_offset_m))  # fmt: skip
+    offsets = (m.c7_coronal_offset_m, m.c7_sagittal_offset_m)
+    coronal_mm, sagittal_mm = (round(v * 1000, 2) + 0.0 for v in offsets)  # no "-0.00"
     rows = [(f"{c.upper_end}-{c.lower_end} (apex {c.apex})", f"{c.cobb_deg:.2f}", c.convex_side,
              f"{c.apical_rotation_deg:.2f}") for c in m.curves]  # fmt: skip
     lines = [
