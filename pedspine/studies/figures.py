@@ -655,12 +655,14 @@ def scoliosis(tables):
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
-    from .scoliosis import AGES
+    from .scoliosis import AGES, STRAIGHT, spines
 
     plt = _plt()
     t = tables.get("SCOLIOSIS")
     fig, axes = plt.subplots(len(AGES), 4, figsize=(13, 8.5), sharey="col")
-    curves = list(dict.fromkeys(t["curve"])) if t is not None and len(t) else []
+    present = set(t["curve"]) if t is not None and len(t) else set()
+    order = [STRAIGHT, *(s[0].label() for s in spines())]  # the study's order
+    curves = [c for c in order if c in present] + sorted(present - set(order))
     cmap = plt.get_cmap("viridis")
     colors = {c: cmap(i / max(1, len(curves) - 1)) for i, c in enumerate(curves)}
     task_handles = [Line2D([], [], color="0.3", ls=ls, label=task.replace("scoliosis_", ""))
