@@ -7,11 +7,13 @@ from dataclasses import replace
 from pathlib import Path
 
 from ..data import shipped_models
+from ..exceptions import SpineInputError
 from ..model import Model
 from .pediatric import build_pediatric, model_name
 from .plausible import check_subject_size
 from .recipe import Recipe, recipe_for, with_offsets
 from .recipe import check_offsets as recipe_offsets
+from .reconstruction import Reconstruction, reconstruction_offsets_deg
 from .sagittal import Sagittal, pelvis_deg, sagittal_offsets_deg
 from .scoliosis import (
     Curve,
@@ -37,6 +39,16 @@ def with_sagittal(recipe: Recipe, sagittal: Sagittal) -> Recipe:
     if not offsets:
         out = replace(out, basis=f"{recipe.basis}; {why}")
     return replace(out, pelvic_tilt_deg=pt, sacral_slope_deg=ss, pelvic_incidence_deg=pi)
+
+
+def with_reconstruction(recipe: Recipe, rec: Reconstruction) -> Recipe:
+    """``recipe`` with a reconstruction's per-level angles and sacral slope (pelvic tilt kept;
+    :mod:`pedspine.models.reconstruction`)."""
+    offsets = reconstruction_offsets_deg(rec, recipe.segmental_deg)
+    filled = f" (interpolated: {', '.join(rec.interpolated)})" if rec.interpolated else ""
+    out = with_offsets(recipe, offsets, f"3-D reconstruction {rec.source}{filled}")
+    ss = rec.sacral_slope_deg
+    return replace(out, sacral_slope_deg=ss, pelvic_incidence_deg=recipe.pelvic_tilt_deg + ss)
 
 
 def _straight(sex: str, age_years: float) -> Model:
@@ -75,6 +87,12 @@ def subject_recipe(
     arguments, every input checked (the same errors, before any work)."""
     spec = as_spine(spine)
     curves = spec.curves
+    if spec.reconstruction is not None and (curves or spec.sagittal or alignment_offset_deg):
+        raise SpineInputError(
+            "spine",
+            spec.reconstruction.source,
+            "a reconstruction alone (no curves, sagittal profile or alignment offsets with it)",
+        )
     if not allow_unusual_size and (height_m is not None or mass_kg is not None):
         check_subject_size(sex, age_years, height_m, mass_kg)
     recipe = recipe_for(
@@ -85,6 +103,8 @@ def subject_recipe(
         alignment_offset_deg=alignment_offset_deg,
     )
     sagittal = spec.sagittal if spec.sagittal and spec.sagittal.given() else None
+    if spec.reconstruction is not None:
+        recipe = with_reconstruction(recipe, spec.reconstruction)
     if sagittal is not None:
         recipe = with_sagittal(recipe, sagittal)
     if curves:
@@ -106,6 +126,8 @@ def subject_recipe(
         name += "_aligned_" + "_".join(
             f"{k.replace('/', '').replace('.', '')}{v:+g}" for k, v in keys
         )
+    if spec.reconstruction is not None:
+        name += "_reconstruction_" + Path(spec.reconstruction.source).stem
     if sagittal is not None:
         name += "_sagittal_" + sagittal.label()
     if curves:
