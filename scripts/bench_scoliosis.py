@@ -7,8 +7,9 @@ Times, on this machine (shared machines give noisy figures):
   run, and the two tasks on each straight model) through validate's own worker
   (:func:`pedspine.studies.validate.run_job`) in ``--workers`` processes, as validate runs
   them: the wall time (target: under 10 s) and each job's time;
-* ``load_model`` of a girl with a 40 deg thoracic curve (built in memory; target under 2 s): the
-  first call in this process and the median of ``--repeat`` calls.
+* ``load_model`` of a girl with a 40 deg thoracic curve and from the 3-D reconstruction
+  ``docs/spine_reconstruction.csv`` (built in memory; target under 2 s each): the first call in
+  this process and the median of ``--repeat`` calls.
 
     python scripts/bench_scoliosis.py [--workers N] [--repeat N]
 """
@@ -67,6 +68,23 @@ def time_build(repeat: int) -> float:
     return median
 
 
+def time_reconstruction(repeat: int) -> float:
+    from pathlib import Path
+
+    from pedspine import load_model
+
+    example = Path(__file__).resolve().parents[1] / "docs" / "spine_reconstruction.csv"
+    times = []
+    for _ in range(repeat + 1):
+        t0 = time.perf_counter()
+        load_model("female", 12, spine=example)
+        times.append(time.perf_counter() - t0)
+    median = statistics.median(times[1:]) if repeat else times[0]
+    print(f"load_model female 12 from {example.name}: first {times[0]:.2f} s, median of "
+          f"{repeat} {median:.2f} s ({_verdict(median, BUILD_TARGET_S)})")  # fmt: skip
+    return median
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--workers", type=int, default=2, help="processes (default 2)")
@@ -76,6 +94,7 @@ def main(argv: list[str] | None = None) -> int:
     if not args.skip_study:
         time_study(args.workers)
     time_build(args.repeat)
+    time_reconstruction(args.repeat)
     return 0
 
 

@@ -163,7 +163,11 @@ def load_model(
     levels (:mod:`pedspine.models.scoliosis`, ``docs/spine_alignment.md``) and the trunk is
     compensated over the pelvis; a :class:`~pedspine.models.sagittal.Sagittal` profile (or the
     file's ``[sagittal]`` table) sets the T4-T12 kyphosis, L1-S1 lordosis and the pelvis's
-    incidence, tilt and sacral slope (:mod:`pedspine.models.sagittal`). Every model keeps
+    incidence, tilt and sacral slope (:mod:`pedspine.models.sagittal`); a ``.csv`` file whose
+    first column is ``level`` (or a :class:`~pedspine.models.reconstruction.Reconstruction`)
+    is a 3-D reconstruction, per-vertebra centres and orientations
+    (:mod:`pedspine.models.reconstruction`: its per-level angles are built, its centres
+    compared, not placed). Every model keeps
     the base models' markers (``vertex`` included); the model's ``age_years`` is set.
 
     Raises:
