@@ -163,8 +163,9 @@ def _check_sagittal(model: Model, bodies) -> None:
 
 
 def _endplate_markers(model: OsimModel, x, sacral_slope_deg: float) -> OsimModel:
-    """Place the sacral endplate markers on the sacrum (module docstring)."""
-    out = copy.deepcopy(model)
+    """A copy of ``model`` with the sacral endplate markers on the sacrum (module docstring);
+    only the marker list is new, the rest is shared with ``model`` (``align``'s own copy)."""
+    out = copy.copy(model)
     r_sacrum, p_sacrum = x["sacrum"][:3, :3], x["sacrum"][:3, 3]
     centre = r_sacrum.T @ (x["lumbar5"][:3, 3] - p_sacrum)
     ss = math.radians(sacral_slope_deg)

@@ -67,9 +67,13 @@ def _base_measures(sex: str) -> tuple[float, dict[str, float]]:
 
 
 def _lower_to_floor(model: OsimModel, measured: Model) -> tuple[OsimModel, float]:
-    out = copy.deepcopy(model)
+    """A copy of ``model`` with the pelvis lowered onto the floor (only the coordinate that
+    changes is copied: the rest is shared with ``model``, which the build no longer uses)."""
     floor = standing(measured).floor_m
-    out.coordinates["pelvis_ty"].default_si -= floor
+    pelvis = copy.copy(model.coordinates["pelvis_ty"])
+    pelvis.default_si -= floor
+    out = copy.copy(model)
+    out.coordinates = {**model.coordinates, "pelvis_ty": pelvis}
     return out, floor
 
 
