@@ -58,14 +58,6 @@ def _in_pinocchio(model: OsimModel) -> Model:
     return loaded(model)[0]
 
 
-@cache
-def _base_measures(sex: str) -> tuple[float, dict[str, float]]:
-    """(stature in m, muscle -> path length in m at neutral) of the adult base model of ``sex``
-    (measured once per process; every build of that sex scales from them)."""
-    measured = _in_pinocchio(_base_osim(sex))
-    return standing(measured).stature_m, muscle_lengths_m(measured)
-
-
 def _lower_to_floor(model: OsimModel, measured: Model) -> tuple[OsimModel, float]:
     """A copy of ``model`` with the pelvis lowered onto the floor (only the coordinate that
     changes is copied: the rest is shared with ``model``, which the build no longer uses)."""
@@ -172,10 +164,13 @@ def build_pediatric(recipe: Recipe, name: str | None = None) -> BaseModelBuild:
             cannot be met.
     """
     name = name or model_name(recipe.sex, recipe.age_years)
-    base_stature, base_lengths = _base_measures(recipe.sex)
+    base = base_model(recipe.sex)
+    base.name = name
+    base_loaded = _in_pinocchio(base)
+    base_stature = standing(base_loaded).stature_m
+    base_lengths = muscle_lengths_m(base_loaded)
     changes: list[Change] = []
-    model = _aligned(_base_osim(recipe.sex), recipe, changes)  # align returns a copy
-    model.name = name
+    model = _aligned(base, recipe, changes)
     model, factors, targets = _scaled(model, recipe, base_stature, changes)
     a3_rows: list[dict[str, object]] = []
     if recipe.com_fractions is not None and recipe.gyration_fractions is not None:
