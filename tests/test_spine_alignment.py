@@ -23,9 +23,16 @@ from scipy.spatial.transform import Rotation
 from pedspine import Model, load_model
 from pedspine.exceptions import InvalidValueError, SpineInputError, UnknownNameError
 from pedspine.models import paper_tables as pt
+from pedspine.models.catalogue import write_model
 from pedspine.models.pediatric import build_pediatric
 from pedspine.models.recipe import check_offsets, recipe_for, with_offsets
-from pedspine.models.scoliosis import Curve, curve_offsets_deg, read_curves
+from pedspine.models.scoliosis import (
+    Curve,
+    compensation_regions,
+    curve_offsets_deg,
+    read_curves,
+    vertebra_offsets_m,
+)
 from pedspine.models.spine_measures import measure_spine
 from pedspine.statics.standing import relaxed_standing
 
@@ -36,6 +43,7 @@ ZERO_TOL_DEG = 1e-9  # levels without an offset keep LB = AR = 0
 RIGID_TOL = 1e-9  # ribs, sternum, shoulder girdle keep their orientation on their vertebra
 RESERVE_SHARE = 0.01  # as tests/test_pediatric_models.py: reserves below 1 % of body weight
 ENDPLATE_HALF_WIDTH_M = 0.02
+PLUMB_TOL_M = 0.001  # compensation: C7/T1 over L5/S1 (as the issue's 1 mm for centres)
 
 SEX, AGE = "female", 12
 RIGHT_40 = Curve("T5", "T12", "T8", 40.0, "right", 15.0)
@@ -175,7 +183,10 @@ def test_a_curve_is_measured_back(kind):
     assert mine.convex_side == kind and abs(mine.cobb_deg - cobb) < 1e-9, (m.name, mine)
     # the curve's levels carry what the rule gave, the rest none
     recipe = recipe_for(SEX, AGE)
-    want = curve_offsets_deg([curve], recipe.segmental_deg, recipe.sacral_slope_deg)
+    straight = vertebra_offsets_m(model("straight"))
+    want = curve_offsets_deg(
+        [curve], recipe.segmental_deg, recipe.sacral_slope_deg, offsets_m=straight
+    )
     got = levels_zxy(m)
     lb = [got[lv][1] for lv in curve.levels]
     assert max(lb) - min(lb) < LEVEL_TOL_DEG, f"{m.name}: unequal LB shares {lb}"
@@ -185,6 +196,25 @@ def test_a_curve_is_measured_back(kind):
         assert abs(lb_ - w_lb) < LEVEL_TOL_DEG and abs(ar_ - w_ar) < LEVEL_TOL_DEG, (
             f"{m.name} {label}: LB {lb_:.4f} vs {w_lb:.4f}, AR {ar_:.4f} vs {w_ar:.4f}"
         )
+
+
+@pytest.mark.parametrize("kind", ["right", "left", "double"])
+def test_the_trunk_is_brought_back_over_the_pelvis(kind):
+    """Compensation (docs/spine_alignment.md): the C7/T1 joint centre over the L5/S1 one and
+    T1's endplate line level on the PA view, measured here from the placements; the levels
+    above and below the curves bend by equal shares."""
+    m = model(kind)
+    curves = DOUBLE if kind == "double" else [{"right": RIGHT_40, "left": LEFT_40}[kind]]
+    x = placements(m)
+    offset_m = x["head_neck"][2, 3] - x["lumbar5"][2, 3]
+    assert abs(offset_m) < PLUMB_TOL_M, f"{m.name}: C7/T1 {offset_m * 1000:.3f} mm off the CSVL"
+    tilt = frontal_line_deg(x, "T1")
+    assert abs(tilt) < LEVEL_TOL_DEG, f"{m.name}: T1 endplate line {tilt:.4f} deg"
+    got = levels_zxy(m)
+    for region in compensation_regions(curves):
+        lb = [got[lv][1] for lv in region]
+        assert max(lb) - min(lb) < LEVEL_TOL_DEG, f"{m.name}: unequal compensation {lb}"
+        assert abs(lb[0]) > LEVEL_TOL_DEG, f"{m.name}: no compensation over {region}"
 
 
 def test_a_double_curve_is_measured_back_and_the_girl_keeps_her_size():
@@ -287,19 +317,16 @@ def test_a_left_curve_mirrors_a_right_ones_loads_within_1e_6():
 @requires_opensim
 @pytest.mark.opensim
 def test_opensim_measures_the_same_curve(tmp_path):
-    """The scoliotic model's .osim in OpenSim 4.6 at its default pose: body placements equal
-    the URDF + sidecar's, and the Cobb angle measured on OpenSim's vertebrae is the input's."""
+    """The scoliotic model's written .osim (write_model) in OpenSim 4.6 at its default pose:
+    body placements equal the written URDF + sidecar's, and the Cobb angle measured on
+    OpenSim's vertebrae is the input's."""
     from test_osim_vs_opensim import pose_both
 
     from pedspine.osim.peer import OpenSimPeer
 
-    recipe = recipe_for(SEX, AGE)
-    offsets = curve_offsets_deg([RIGHT_40], recipe.segmental_deg, recipe.sacral_slope_deg)
-    build = build_pediatric(with_offsets(recipe, offsets, "scoliosis"), "scoliotic")
-    files = build.files()
-    (tmp_path / "scoliotic.osim").write_text(files["scoliotic.osim"])
-    peer = OpenSimPeer(tmp_path / "scoliotic.osim")
-    m = Model.from_documents(build.conversion.urdf, build.conversion.sidecar, check_schema=False)
+    folder = write_model(tmp_path, SEX, AGE, spine=[RIGHT_40])
+    peer = OpenSimPeer(folder / f"{folder.name}.osim")
+    m = Model.load(folder / f"{folder.name}.sidecar.json", check_schema=False)
     q, _, data = pose_both(m, peer, {})
     ours, theirs = m.body_placements(q, data), peer.body_placements()
     worst = max(float(np.abs(ours[b] - theirs[b]).max()) for b in m.bodies)
@@ -307,6 +334,23 @@ def test_opensim_measures_the_same_curve(tmp_path):
     tilt = {v: frontal_line_deg(theirs, v) for v in (RIGHT_40.upper_end, RIGHT_40.lower_end)}
     cobb = abs(tilt[RIGHT_40.upper_end] - tilt[RIGHT_40.lower_end])
     assert abs(cobb - RIGHT_40.cobb_deg) < COBB_TOL_DEG, f"OpenSim measures Cobb {cobb:.4f} deg"
+
+
+def test_a_spine_model_is_written_with_its_card(tmp_path):
+    """write_model: the files of the model load_model builds, the card with the spine as
+    measured back (the Cobb angle and rotation given, C7/T1 over the sacrum)."""
+    folder = write_model(tmp_path, SEX, AGE, spine=[RIGHT_40])
+    assert folder.name == model("right").name
+    names = {p.name for p in folder.iterdir()}
+    for suffix in (".urdf", ".sidecar.json", ".osim", ".card.md", ".build_report.json"):
+        assert folder.name + suffix in names, names
+    written = Model.load(folder / f"{folder.name}.sidecar.json", check_schema=False)
+    a, b = placements(written), placements(model("right"))
+    worst = max(float(np.abs(a[k] - b[k]).max()) for k in b)
+    assert worst < 1e-9, f"{folder.name}: written model differs by {worst}"
+    card = (folder / f"{folder.name}.card.md").read_text()
+    assert "| T5-T12 (apex T8) | 40.00 | right | 15.00 |" in card, card[-600:]
+    assert "C7/T1 plumb line +0.00 mm to the right" in card, card[-600:]
 
 
 # --- bad input ----------------------------------------------------------------------------------

@@ -3,20 +3,136 @@
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from pathlib import Path
 
 from ..data import shipped_models
+from ..exceptions import SpineInputError
 from ..model import Model
 from .pediatric import build_pediatric, model_name
 from .plausible import check_subject_size
+from .recipe import Recipe, recipe_for, with_offsets
 from .recipe import check_offsets as recipe_offsets
-from .recipe import recipe_for, with_offsets
-from .scoliosis import Curve, as_curves, curve_offsets_deg
+from .reconstruction import Reconstruction, reconstruction_offsets_deg
+from .sagittal import Sagittal, pelvis_deg, sagittal_offsets_deg
+from .scoliosis import (
+    Curve,
+    compensation_regions,
+    curve_offsets_deg,
+    vertebra_offsets_m,
+)
+from .spine_input import SpineSpec, as_spine
 
 
 def subject_model_name(sex: str, age_years: float, height_m: float, mass_kg: float) -> str:
     """Name of a subject model, e.g. ``male_10_1.452m_38.1kg``."""
     return f"{model_name(sex, age_years)}_{height_m:.3f}m_{mass_kg:.1f}kg"
+
+
+def with_sagittal(recipe: Recipe, sagittal: Sagittal) -> Recipe:
+    """``recipe`` with a sagittal profile (:mod:`pedspine.models.sagittal`): the kyphosis and
+    lordosis differences shared per level, the pelvis's PT, SS and PI replaced."""
+    pt, ss, pi = pelvis_deg(sagittal, recipe.pelvic_tilt_deg, recipe.sacral_slope_deg)
+    offsets = sagittal_offsets_deg(sagittal, recipe.segmental_deg)
+    why = "sagittal profile " + ", ".join(f"{k} {v:g}" for k, v in sagittal.given().items())
+    out = with_offsets(recipe, offsets, why) if offsets else recipe
+    if not offsets:
+        out = replace(out, basis=f"{recipe.basis}; {why}")
+    return replace(out, pelvic_tilt_deg=pt, sacral_slope_deg=ss, pelvic_incidence_deg=pi)
+
+
+def with_reconstruction(recipe: Recipe, rec: Reconstruction) -> Recipe:
+    """``recipe`` with a reconstruction's per-level angles and sacral slope (pelvic tilt kept;
+    :mod:`pedspine.models.reconstruction`)."""
+    offsets = reconstruction_offsets_deg(rec, recipe.segmental_deg)
+    filled = f" (interpolated: {', '.join(rec.interpolated)})" if rec.interpolated else ""
+    out = with_offsets(recipe, offsets, f"3-D reconstruction {rec.source}{filled}")
+    ss = rec.sacral_slope_deg
+    return replace(out, sacral_slope_deg=ss, pelvic_incidence_deg=recipe.pelvic_tilt_deg + ss)
+
+
+def _straight(sex: str, age_years: float) -> Model:
+    """The model whose spine geometry the compensation uses: the shipped straight model of
+    the age (the nearest whole age), without a subject's size (``docs/spine_alignment.md``)."""
+    return Model.shipped(model_name(sex, min(max(round(age_years), 6), 18)))
+
+
+def _why(curves, offsets: Mapping[str, float]) -> str:
+    """The recipe's note on a scoliosis: the curves and the compensation's bending."""
+    text = "scoliosis " + ", ".join(
+        f"{c.label()} (apex {c.apex}, apical rotation {c.apical_rotation_deg:g} deg)"
+        for c in curves
+    )
+    above, below = compensation_regions(curves)
+    parts = [
+        f"{levels[0].split('/')[0]}-{levels[-1].split('/')[1]} "
+        f"{sum(offsets[f'{lv}.LB'] for lv in levels):+.3f} deg"
+        for levels in (above, below)
+        if levels and f"{levels[0]}.LB" in offsets
+    ]
+    return text + "; compensation (LB, equal share per level): " + ", ".join(parts)
+
+
+def subject_recipe(
+    sex: str,
+    age_years: float,
+    *,
+    height_m: float | None = None,
+    mass_kg: float | None = None,
+    alignment_offset_deg: Mapping[str, float] | None = None,
+    allow_unusual_size: bool = False,
+    spine=None,
+) -> tuple[Recipe, str, bool]:
+    """(recipe, model name, whether it differs from the tables' model) of :func:`load_model`'s
+    arguments, every input checked (the same errors, before any work)."""
+    spec = as_spine(spine)
+    curves = spec.curves
+    if spec.reconstruction is not None and (curves or spec.sagittal or alignment_offset_deg):
+        raise SpineInputError(
+            "spine",
+            spec.reconstruction.source,
+            "a reconstruction alone (no curves, sagittal profile or alignment offsets with it)",
+        )
+    if not allow_unusual_size and (height_m is not None or mass_kg is not None):
+        check_subject_size(sex, age_years, height_m, mass_kg)
+    recipe = recipe_for(
+        sex,
+        age_years,
+        height_m=height_m,
+        mass_kg=mass_kg,
+        alignment_offset_deg=alignment_offset_deg,
+    )
+    sagittal = spec.sagittal if spec.sagittal and spec.sagittal.given() else None
+    if spec.reconstruction is not None:
+        recipe = with_reconstruction(recipe, spec.reconstruction)
+    if sagittal is not None:
+        recipe = with_sagittal(recipe, sagittal)
+    if curves:
+        offsets = curve_offsets_deg(
+            curves,
+            recipe.segmental_deg,
+            recipe.sacral_slope_deg,
+            recipe.lateral_bending_deg,
+            recipe.axial_rotation_deg,
+            offsets_m=vertebra_offsets_m(_straight(recipe.sex, recipe.age_years)),
+        )
+        recipe = with_offsets(recipe, offsets, _why(curves, offsets))
+    name = model_name(recipe.sex, recipe.age_years)
+    custom = height_m is not None or mass_kg is not None or bool(alignment_offset_deg) or bool(spec)
+    if height_m is not None or mass_kg is not None:
+        name = subject_model_name(recipe.sex, recipe.age_years, recipe.stature_m, recipe.mass_kg)
+    if alignment_offset_deg:
+        keys = sorted(recipe_offsets(alignment_offset_deg).items())
+        name += "_aligned_" + "_".join(
+            f"{k.replace('/', '').replace('.', '')}{v:+g}" for k, v in keys
+        )
+    if spec.reconstruction is not None:
+        name += "_reconstruction_" + Path(spec.reconstruction.source).stem
+    if sagittal is not None:
+        name += "_sagittal_" + sagittal.label()
+    if curves:
+        name += "_scoliosis_" + "_".join(c.label() for c in curves)
+    return recipe, name, custom
 
 
 def load_model(
@@ -27,7 +143,7 @@ def load_model(
     mass_kg: float | None = None,
     alignment_offset_deg: Mapping[str, float] | None = None,
     allow_unusual_size: bool = False,
-    spine: str | Path | Curve | Sequence[Curve] | None = None,
+    spine: str | Path | Curve | Sagittal | Sequence[Curve | Sagittal] | SpineSpec | None = None,
 ) -> Model:
     """The pediatric model of ``sex`` ("male" or "female") and ``age_years`` (6-18).
 
@@ -44,7 +160,14 @@ def load_model(
     default, flexion-extension; signs in :mod:`pedspine.models.alignment`). ``spine`` (a
     ``.toml``/``.csv`` file of curves or :class:`~pedspine.models.scoliosis.Curve` objects)
     gives a scoliosis: its Cobb angles and apical rotations are distributed over the curves'
-    levels (:mod:`pedspine.models.scoliosis`, ``docs/spine_alignment.md``). Every model keeps
+    levels (:mod:`pedspine.models.scoliosis`, ``docs/spine_alignment.md``) and the trunk is
+    compensated over the pelvis; a :class:`~pedspine.models.sagittal.Sagittal` profile (or the
+    file's ``[sagittal]`` table) sets the T4-T12 kyphosis, L1-S1 lordosis and the pelvis's
+    incidence, tilt and sacral slope (:mod:`pedspine.models.sagittal`); a ``.csv`` file whose
+    first column is ``level`` (or a :class:`~pedspine.models.reconstruction.Reconstruction`)
+    is a 3-D reconstruction, per-vertebra centres and orientations
+    (:mod:`pedspine.models.reconstruction`: its per-level angles are built, its centres
+    compared, not placed). Every model keeps
     the base models' markers (``vertex`` included); the model's ``age_years`` is set.
 
     Raises:
@@ -54,50 +177,26 @@ def load_model(
             (with the range and a hint such as "did you give centimetres?"), before any work.
         UnknownNameError: an offset for an unknown level or axis.
         SpineInputError: a curve with an unknown vertebra, a Cobb angle outside 0-90 deg, end
-            vertebrae out of order..., before any work.
+            vertebrae out of order, a sagittal angle out of range or PI != PT + SS..., before
+            any work.
     """
-    curves = as_curves(spine)
-    if not allow_unusual_size and (height_m is not None or mass_kg is not None):
-        check_subject_size(sex, age_years, height_m, mass_kg)
-    recipe = recipe_for(
+    recipe, name, custom = subject_recipe(
         sex,
         age_years,
         height_m=height_m,
         mass_kg=mass_kg,
         alignment_offset_deg=alignment_offset_deg,
-    )
-    if curves:
-        offsets = curve_offsets_deg(
-            curves,
-            recipe.segmental_deg,
-            recipe.sacral_slope_deg,
-            recipe.lateral_bending_deg,
-            recipe.axial_rotation_deg,
-        )
-        why = "scoliosis " + ", ".join(
-            f"{c.label()} (apex {c.apex}, apical rotation {c.apical_rotation_deg:g} deg)"
-            for c in curves
-        )
-        recipe = with_offsets(recipe, offsets, why)
-    name = model_name(recipe.sex, recipe.age_years)
-    custom = (
-        height_m is not None or mass_kg is not None or bool(alignment_offset_deg) or bool(curves)
+        allow_unusual_size=allow_unusual_size,
+        spine=spine,
     )
     if not custom and name in shipped_models():
         model = Model.shipped(name)
         model.age_years = recipe.age_years
         return model
-    if height_m is not None or mass_kg is not None:
-        name = subject_model_name(recipe.sex, recipe.age_years, recipe.stature_m, recipe.mass_kg)
-    if alignment_offset_deg:
-        given = sorted(recipe_offsets(alignment_offset_deg).items())
-        name += "_aligned_" + "_".join(
-            f"{k.replace('/', '').replace('.', '')}{v:+g}" for k, v in given
-        )
-    if curves:
-        name += "_scoliosis_" + "_".join(c.label() for c in curves)
     build = build_pediatric(recipe, name)
-    conversion = build.conversion
-    model = Model.from_documents(conversion.urdf, conversion.sidecar, check_schema=False)
+    model = build.loaded_model
+    if model is None:
+        conversion = build.conversion
+        model = Model.from_documents(conversion.urdf, conversion.sidecar, check_schema=False)
     model.age_years = recipe.age_years
     return model
