@@ -6,13 +6,14 @@ sidecar of the same model.
   the reader keeps (floats to the 12 significant digits the writer keeps; joint axes and frame
   transforms to 1e-10, as the frame orientation goes through OpenSim's X-Y-Z angles, written to 12
   digits too) except those the writer cannot keep, which are
-  checked to be what the module docstring says (wrap objects and other forces dropped, the file's
-  own name, hash and document version).
+  checked to be what the module docstring says (other forces and path wraps over unmodelled wrap
+  objects dropped, the file's own name, hash and document version; wrap objects and path wraps
+  are kept, and tests/test_wrap_export.py checks them in OpenSim).
 * As converted (the default): the written model, read and converted again, gives the same URDF
   as the original conversion up to rounding (pedspine.number_text) and needs no approximation.
 * OpenSim: Gait2354 and the adult male base model, written as converted, loaded in OpenSim 4.6,
   at 5 seeded random poses: body placements within 1e-6 m and 1e-9 rad, every muscle's path length
-  (wrapping muscles included: the written paths are straight lines, as pedspine's) within 1e-6 m,
+  (neither model has wraps) within 1e-6 m,
   gravity generalised forces within 1e-6 N·m, marker positions within 1e-6 m.
 """
 
@@ -49,6 +50,7 @@ NOT_KEPT = {"source_file", "source_sha256", "version", "skipped_forces", "source
 #: within 2e-11 rad) reproduce them to rounding
 ROUNDED_FIELDS = {"axis", "transform_parent_body_to_parent_frame"}
 ROUNDED_FIELDS |= {"transform_child_body_to_child_frame", "transform_body_to_frame"}
+ROUNDED_FIELDS |= {"transform_body_to_surface"}
 ROUNDING_TOL = 1e-10
 
 N_POSES = 5
@@ -124,10 +126,10 @@ def test_round_trip_keeps_every_field_the_reader_keeps(name):
     text = write_osim(source, approximation=None)
     again = _reread(text, name)
     expected = copy.deepcopy(source)
-    for m in expected.muscles:  # wrapping is not written
-        m.wrap_objects = []
-        m.path_wraps = []
-    expected.wrap_objects = []
+    unmodelled = {u[1] for u in expected.unsupported_wrap_objects}
+    for m in expected.muscles:  # path wraps over unmodelled wrap objects are not written
+        m.path_wraps = [w for w in m.path_wraps if w.wrap_object not in unmodelled]
+        m.wrap_objects = [w.wrap_object for w in m.path_wraps]
     expected.unsupported_wrap_objects = []
     found = differences(expected, again)
     assert not found, f"{name}: {len(found)} differences, e.g. " + "; ".join(found[:5])
@@ -154,10 +156,11 @@ def test_output_is_deterministic_and_stable():
     assert write_osim(read_osim(_source("cyclistFullBodyMuscle"))) == text
     # written again from its own reading: the same file but for rounding of angles and axes
     again = write_osim(_reread(text)).splitlines()
-    body = [line for line in text.splitlines() if "pedspine: wrapping" not in line]
+    body = text.splitlines()
     assert len(again) == len(body)
     differing = [a for a, b in zip(body[2:], again[2:], strict=True) if a != b]
-    assert all("<orientation>" in a or "<axis>" in a for a in differing), differing[:3]
+    angles = ("<orientation>", "<axis>", "<xyz_body_rotation>")
+    assert all(any(tag in a for tag in angles) for a in differing), differing[:3]
 
 
 def test_orientation_angles_reproduce_the_rotation():

@@ -14,12 +14,16 @@ What is written is exactly what the reader keeps, in the frames it keeps it in:
   PhysicalOffsetFrame of its body), max isometric force, optimal fibre and tendon slack lengths,
   pennation at optimal fibre length, activation bounds as ``min_control``/``max_control``, the
   type-specific properties the reader keeps (Millard's active force-length curve parameters in
-  its ``ActiveForceLengthCurve``) and their ForceSet groups.
+  its ``ActiveForceLengthCurve``) and their ForceSet groups;
+* wrap objects (WrapCylinder, WrapSphere, WrapEllipsoid, WrapTorus: ``active``,
+  ``xyz_body_rotation``, ``translation``, ``quadrant`` and their dimensions), each in the
+  WrapObjectSet of the body it is fixed to (ground's included; a source's wrap object on an offset
+  frame is written in the frame's body, its placement composed), and each muscle's PathWrapSet
+  in order (``wrap_object``, ``method``, ``range``).
 
-Not written (yet): wrap objects and path wraps, which the reader keeps and the sidecar holds (a
-muscle's ``wrap_objects`` are listed in an XML comment only; in the written file every path is
-the straight line through its points, which is what pedspine's statics still use: issue 19).
-What the reader drops cannot be restored: geometry and meshes, forces
+Not written: path wraps over wrap objects of a kind pedspine does not model (e.g.
+``WrapDoubleCylinderObst``, which the reader reports and does not keep; an XML comment names
+them). What the reader drops cannot be restored: geometry and meshes, forces
 that are not muscles (actuators, ligaments, contact), other muscle properties (activation time
 constants, tendon compliance flags, Millard's other curves: OpenSim's defaults apply), the
 coordinates' default speeds and the source's offset-frame names. A standard joint whose axis
@@ -64,6 +68,7 @@ from .reader import (
     standard_joint_axes,
 )
 from .urdf_writer import num, nums
+from .wrap_objects import DIMENSION_TAGS, WrapObject
 
 #: The OpenSimDocument version written: OpenSim 4.6's own (no format conversion on loading).
 DOCUMENT_VERSION = "40600"
@@ -257,6 +262,44 @@ def _moving_frames(model: OsimModel) -> dict[str, list[tuple[str, np.ndarray]]]:
     return out
 
 
+def _write_wrap_object(x: _Xml, w: WrapObject) -> None:
+    """One wrap object in its body's frame (the reader resolved offset frames into the body)."""
+    x.open(w.type, w.name)
+    x.leaf("active", _bool(w.active))
+    t = w.transform_body_to_surface
+    x.leaf("xyz_body_rotation", nums(orientation_xyz(t[:3, :3])))
+    x.leaf("translation", nums(t[:3, 3]))
+    x.leaf("quadrant", w.quadrant)
+    if w.type == "WrapEllipsoid":
+        x.leaf("dimensions", nums(w.dimensions_m))
+    else:
+        for (tag, _), value in zip(DIMENSION_TAGS[w.type][1], w.dimensions_m, strict=True):
+            x.leaf(tag, num(value))
+    x.close(w.type)
+
+
+def _write_wrap_object_set(x: _Xml, model: OsimModel, body: str) -> None:
+    """The WrapObjectSet of ``body`` (nothing when it has no wrap objects)."""
+    objects = [w for w in model.wrap_objects if w.body == body]
+    if not objects:
+        return
+    x.open("WrapObjectSet", "wrapobjectset")
+    x.open("objects")
+    for w in objects:
+        _write_wrap_object(x, w)
+    x.close("objects")
+    x.close("WrapObjectSet")
+
+
+def _write_ground(x: _Xml, model: OsimModel) -> None:
+    if not any(w.body == GROUND for w in model.wrap_objects):
+        x.lines.append(f'{"  " * x.depth}<Ground name="{GROUND}" />')
+        return
+    x.open("Ground", GROUND)
+    _write_wrap_object_set(x, model, GROUND)
+    x.close("Ground")
+
+
 def _write_bodies(x: _Xml, model: OsimModel) -> None:
     frames = _moving_frames(model)
     x.open("BodySet", "bodyset")
@@ -272,6 +315,7 @@ def _write_bodies(x: _Xml, model: OsimModel) -> None:
             for name, t in frames[b.name]:
                 _write_offset_frame(x, name, b.name, t)
             x.close("components")
+        _write_wrap_object_set(x, model, b.name)
         x.close("Body")
     x.close("objects")
     x.close("BodySet")
@@ -301,9 +345,29 @@ def _write_point(x: _Xml, model: OsimModel, muscle: Muscle, p: PathPoint) -> Non
     x.close(tag)
 
 
+def _write_path_wrap_set(x: _Xml, model: OsimModel, m: Muscle) -> None:
+    """A muscle's PathWrapSet, in order, but for wraps over objects pedspine does not model
+    (named in a comment: the reader kept them out of the model's wrap objects)."""
+    known = {w.name for w in model.wrap_objects}
+    dropped = [w.wrap_object for w in m.path_wraps if w.wrap_object not in known]
+    if dropped:
+        x.comment(f"pedspine: path wraps over unmodelled wrap objects not written: {dropped}")
+    wraps = [w for w in m.path_wraps if w.wrap_object in known]
+    if not wraps:
+        return
+    x.open("PathWrapSet")
+    x.open("objects")
+    for i, w in enumerate(wraps):
+        x.open("PathWrap", f"pathwrap_{i + 1}")
+        x.leaf("wrap_object", w.wrap_object)
+        x.leaf("method", w.method)
+        x.leaf("range", " ".join(str(int(r)) for r in w.range))
+        x.close("PathWrap")
+    x.close("objects")
+    x.close("PathWrapSet")
+
+
 def _write_muscle(x: _Xml, model: OsimModel, m: Muscle) -> None:
-    if m.wrap_objects:
-        x.comment(f"pedspine: wrapping not written (wrap objects: {', '.join(m.wrap_objects)})")
     x.open(m.type, m.name)
     x.leaf("min_control", num(m.min_activation))
     x.leaf("max_control", num(m.max_activation))
@@ -314,6 +378,7 @@ def _write_muscle(x: _Xml, model: OsimModel, m: Muscle) -> None:
         _write_point(x, model, m, p)
     x.close("objects")
     x.close("PathPointSet")
+    _write_path_wrap_set(x, model, m)
     x.close("GeometryPath")
     x.leaf("max_isometric_force", num(m.max_isometric_force_N))
     x.leaf("optimal_fiber_length", num(m.optimal_fiber_length_m))
@@ -447,7 +512,7 @@ def write_osim(model: OsimModel, *, approximation: str | None = "least_squares")
     x.open("Model", model.name)
     x.leaf("credits", model.credits)
     x.leaf("gravity", nums(model.gravity_m_per_s2))
-    x.lines.append(f'{"  " * x.depth}<Ground name="{GROUND}" />')
+    _write_ground(x, model)
     _write_bodies(x, model)
     x.open("JointSet", "jointset")
     x.open("objects")

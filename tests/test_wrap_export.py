@@ -1,0 +1,255 @@
+"""Wrap surfaces and path wraps in pedspine's .osim writer, against OpenSim 4.6.
+
+A model with wraps (the small single-wrap models of wrap_cases.py, and the cyclist model) is read
+by pedspine and written back (``approximation=None``: joint functions as read); OpenSim loads the
+source and the written file. At seeded poses (every unlocked coordinate uniform in its range, the
+same values in both) every wrapping muscle's length and its moment arm about every coordinate of
+the joints between its bodies agree within 1e-9 m; every wrap object's properties as OpenSim holds
+them (placement in its body, dimensions, quadrant, active) and every PathWrapSet (order, object,
+method, range) are the same.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import requires_opensim, slow_except, source_model
+
+from pedspine.osim import read_osim
+from pedspine.osim.writer import write_osim
+
+LENGTH_TOL_M = 1e-9
+ARM_TOL_M = 1e-9
+#: placements and dimensions: written to 12 significant digits (pedspine.number_text)
+PROPERTY_TOL = 1e-11
+SEED = 23
+N_POSES = 20
+CASES = ("cylinder", "sphere", "ellipsoid", "torus", "special")
+#: OpenSim 4.6's spellings of a quadrant (WrapObject::extendFinalizeFromProperties); others: all
+QUADRANT_MEANING = {
+    **{q: "-x" for q in ("-x", "-X")},
+    **{q: "+x" for q in ("x", "+x", "X", "+X")},
+    **{q: "-y" for q in ("-y", "-Y")},
+    **{q: "+y" for q in ("y", "+y", "Y", "+Y")},
+    **{q: "-z" for q in ("-z", "-Z")},
+    **{q: "+z" for q in ("z", "+z", "Z", "+Z")},
+}
+
+pytestmark = [requires_opensim, pytest.mark.opensim]
+
+
+def _case_source(name: str) -> Path:
+    from wrap_cases import load_case
+
+    return load_case(name).osim_path
+
+
+def _written(source: Path) -> Path:
+    path = Path(tempfile.mkdtemp(prefix="pedspine-wrap-export-")) / source.name
+    path.write_text(write_osim(read_osim(source), approximation=None), encoding="utf-8")
+    return path
+
+
+def _opensim(path: Path):
+    from pedspine.osim.peer import OpenSimPeer
+
+    return OpenSimPeer(path)
+
+
+def _crossed_coordinates(model) -> dict[str, list[str]]:
+    """muscle -> coordinates of the joints on the tree paths between its path points' and wrap
+    objects' bodies (read from the source with pedspine's reader: the topology only)."""
+    parent = {j.child_body: (j.parent_body, j) for j in model.joints}
+    wrap_body = {w.name: w.body for w in model.wrap_objects}
+
+    def chain(body: str) -> list:
+        out = []
+        while body in parent:
+            body, joint = parent[body]
+            out.append(joint)
+        return out
+
+    crossed = {}
+    for m in model.muscles:
+        bodies = {p.body for p in m.path} | {wrap_body[w.wrap_object] for w in m.path_wraps}
+        chains = [chain(b) for b in bodies]
+        common = set.intersection(*(set(id(j) for j in c) for c in chains))
+        joints = {id(j): j for c in chains for j in c if id(j) not in common}
+        crossed[m.name] = sorted({c for j in joints.values() for c in j.coordinates})
+    return crossed
+
+
+def _poses(peer, n: int) -> list[dict[str, float]]:
+    rng = np.random.default_rng(SEED)
+    free = {k: c for k, c in peer.coordinates.items() if not c.getLocked(peer.state)}
+    return [
+        {k: float(rng.uniform(c.getRangeMin(), c.getRangeMax())) for k, c in free.items()}
+        for _ in range(n)
+    ]
+
+
+def _geometry_differences(source: Path, n_poses: int) -> tuple[list[str], int, int]:
+    """(failures, muscle-poses compared, muscle-poses where some wrap wrapped) of the source and
+    its written copy in OpenSim."""
+    model = read_osim(source)
+    crossed = _crossed_coordinates(model)
+    wrapping = [m.name for m in model.muscles if m.path_wraps]
+    a, b = _opensim(source), _opensim(_written(source))
+    ma, mb = a.model.getMuscles(), b.model.getMuscles()
+    failures, compared, wrapped = [], 0, 0
+    for k, pose in enumerate(_poses(a, n_poses)):
+        a.set_pose(pose)
+        b.set_pose(pose)
+        for name in wrapping:
+            pa, pb = ma.get(name), mb.get(name)
+            la, lb = pa.getLength(a.state), pb.getLength(b.state)
+            compared += 1
+            wrapped += _wraps_at(pa, a.state)
+            if abs(la - lb) > LENGTH_TOL_M:
+                failures.append(f"{source.name} pose {k} {name}: length {la!r} vs {lb!r} m")
+            for c in crossed[name]:
+                ra = pa.computeMomentArm(a.state, a.coordinates[c])
+                rb = pb.computeMomentArm(b.state, b.coordinates[c])
+                if abs(ra - rb) > ARM_TOL_M:
+                    failures.append(f"{source.name} pose {k} {name} {c}: arm {ra!r} vs {rb!r} m")
+    return failures, compared, wrapped
+
+
+def _wraps_at(muscle, state) -> bool:
+    """Whether some wrap of the muscle's path wraps at the state (OpenSim's current path has
+    more points than the active path points)."""
+    path = muscle.getGeometryPath()
+    return path.getCurrentPath(state).getSize() > _active_points(path, state)
+
+
+def _active_points(path, state) -> int:
+    points = path.getPathPointSet()
+    return sum(points.get(i).isActive(state) for i in range(points.getSize()))
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_written_wraps_give_opensims_lengths_and_moment_arms(case):
+    failures, compared, wrapped = _geometry_differences(_case_source(case), N_POSES)
+    assert compared >= 20 * N_POSES and wrapped > compared // 10, (case, compared, wrapped)
+    assert not failures, f"{len(failures)} differences: " + "; ".join(failures[:5])
+
+
+@pytest.mark.parametrize("n_poses", slow_except([3, N_POSES], [3]))
+def test_written_cyclist_wraps_give_opensims_lengths_and_moment_arms(n_poses):
+    """The cyclist model's 66 wrapping muscles (60 cylinders, 9 ellipsoids), 3 seeded poses
+    (20 in the slow run)."""
+    failures, compared, wrapped = _geometry_differences(
+        source_model("cyclistFullBodyMuscle"), n_poses
+    )
+    assert compared == 66 * n_poses and wrapped > compared // 4, (compared, wrapped)
+    assert not failures, f"{len(failures)} differences: " + "; ".join(failures[:5])
+
+
+def _vec3(v) -> np.ndarray:
+    return np.array([v.get(k) for k in range(3)])
+
+
+def _dimensions(opensim, w) -> dict[str, np.ndarray]:
+    """The wrap object's dimensions through its class's getters (a property's toString rounds
+    to 6 digits)."""
+    kind = w.getConcreteClassName()
+    typed = getattr(opensim, kind).safeDownCast(w)
+    if kind == "WrapEllipsoid":
+        return {"dimensions": _vec3(typed.get_dimensions())}
+    tags = {
+        "WrapCylinder": ("radius", "length"),
+        "WrapSphere": ("radius",),
+        "WrapTorus": ("inner_radius", "outer_radius"),
+    }[kind]
+    return {tag: np.array([getattr(typed, f"get_{tag}")()]) for tag in tags}
+
+
+def _wrap_objects(peer) -> dict[str, dict[str, object]]:
+    """name -> properties of every wrap object, as OpenSim holds them, placement in its body."""
+    import opensim
+
+    out = {}
+    frames = [peer.model.getGround()] + [
+        peer.model.getBodySet().get(i) for i in range(peer.model.getBodySet().getSize())
+    ]
+    offsets = peer.model.getComponentsList()
+    for f in offsets:
+        frame = opensim.PhysicalOffsetFrame.safeDownCast(f)
+        if frame is not None:
+            frames.append(frame)
+    for frame in frames:
+        base = frame.findBaseFrame()
+        t_base = frame.findTransformInBaseFrame()
+        wset = frame.getWrapObjectSet()
+        for i in range(wset.getSize()):
+            w = wset.get(i)
+            rot = opensim.Rotation()
+            rot.setRotationToBodyFixedXYZ(w.get_xyz_body_rotation())
+            t = opensim.Transform(rot, w.get_translation())
+            placed = t_base.compose(t)
+            r, p = placed.R(), placed.p()
+            props = {
+                "type": w.getConcreteClassName(),
+                "body": base.getName(),
+                "rotation": np.array([[r.get(a, b) for b in range(3)] for a in range(3)]),
+                "translation": np.array([p.get(k) for k in range(3)]),
+                "active": w.get_active(),
+                "quadrant": QUADRANT_MEANING.get(w.get_quadrant(), "all"),
+                **_dimensions(opensim, w),
+            }
+            out[w.getName()] = props
+    return out
+
+
+def _path_wraps(peer) -> dict[str, list[tuple[str, str, int, int]]]:
+    muscles = peer.model.getMuscles()
+    out = {}
+    for i in range(muscles.getSize()):
+        wset = muscles.get(i).getGeometryPath().getWrapSet()
+        out[muscles.get(i).getName()] = [
+            (
+                wset.get(k).getWrapObjectName(),
+                wset.get(k).getMethodName(),
+                wset.get(k).getStartPoint(),
+                wset.get(k).getEndPoint(),
+            )
+            for k in range(wset.getSize())
+        ]
+    return out
+
+
+def _property_differences(source: Path) -> list[str]:
+    a, b = _opensim(source), _opensim(_written(source))
+    ours, theirs = _wrap_objects(a), _wrap_objects(b)
+    if list(ours) != list(theirs):
+        return [f"wrap objects {list(ours)[:5]}... vs {list(theirs)[:5]}..."]
+    out = []
+    for name, pa in ours.items():
+        for key, va in pa.items():
+            vb = theirs[name][key]
+            same = (
+                np.allclose(va, vb, rtol=PROPERTY_TOL, atol=PROPERTY_TOL)
+                if isinstance(va, np.ndarray)
+                else va == vb
+            )
+            if not same:
+                out.append(f"{source.name} {name}.{key}: {va} vs {vb}")
+    wraps_a, wraps_b = _path_wraps(a), _path_wraps(b)
+    out += [
+        f"{source.name} {m}: path wraps {wraps_a[m]} vs {wraps_b.get(m)}"
+        for m in wraps_a
+        if wraps_a[m] != wraps_b.get(m)
+    ]
+    return out
+
+
+@pytest.mark.parametrize("case", (*CASES, "cyclist"))
+def test_written_wrap_objects_and_path_wraps_are_the_sources(case):
+    source = source_model("cyclistFullBodyMuscle") if case == "cyclist" else _case_source(case)
+    n_objects = len(_wrap_objects(_opensim(source)))
+    assert n_objects >= (69 if case == "cyclist" else 1), n_objects
+    found = _property_differences(source)
+    assert not found, f"{len(found)} differences: " + "; ".join(found[:5])
