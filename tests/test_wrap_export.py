@@ -94,10 +94,15 @@ def _poses(peer, n: int) -> list[dict[str, float]]:
 def _geometry_differences(source: Path, n_poses: int) -> tuple[list[str], int, int]:
     """(failures, muscle-poses compared, muscle-poses where some wrap wrapped) of the source and
     its written copy in OpenSim."""
-    model = read_osim(source)
+    peers = _opensim(source), _opensim(_written(source))
+    return geometry_differences(read_osim(source), *peers, n_poses, source.name)
+
+
+def geometry_differences(model, a, b, n_poses: int, label: str) -> tuple[list[str], int, int]:
+    """(failures, muscle-poses compared, muscle-poses where some wrap wrapped) of two OpenSim
+    peers of ``model`` (pedspine's reading: which muscles wrap, which coordinates they cross)."""
     crossed = _crossed_coordinates(model)
     wrapping = [m.name for m in model.muscles if m.path_wraps]
-    a, b = _opensim(source), _opensim(_written(source))
     ma, mb = a.model.getMuscles(), b.model.getMuscles()
     failures, compared, wrapped = [], 0, 0
     for k, pose in enumerate(_poses(a, n_poses)):
@@ -109,12 +114,12 @@ def _geometry_differences(source: Path, n_poses: int) -> tuple[list[str], int, i
             compared += 1
             wrapped += _wraps_at(pa, a.state)
             if abs(la - lb) > LENGTH_TOL_M:
-                failures.append(f"{source.name} pose {k} {name}: length {la!r} vs {lb!r} m")
+                failures.append(f"{label} pose {k} {name}: length {la!r} vs {lb!r} m")
             for c in crossed[name]:
                 ra = pa.computeMomentArm(a.state, a.coordinates[c])
                 rb = pb.computeMomentArm(b.state, b.coordinates[c])
                 if abs(ra - rb) > ARM_TOL_M:
-                    failures.append(f"{source.name} pose {k} {name} {c}: arm {ra!r} vs {rb!r} m")
+                    failures.append(f"{label} pose {k} {name} {c}: arm {ra!r} vs {rb!r} m")
     return failures, compared, wrapped
 
 
@@ -167,7 +172,7 @@ def _dimensions(opensim, w) -> dict[str, np.ndarray]:
     return {tag: np.array([getattr(typed, f"get_{tag}")()]) for tag in tags}
 
 
-def _wrap_objects(peer) -> dict[str, dict[str, object]]:
+def wrap_objects(peer) -> dict[str, dict[str, object]]:
     """name -> properties of every wrap object, as OpenSim holds them, placement in its body."""
     import opensim
 
@@ -223,7 +228,7 @@ def _path_wraps(peer) -> dict[str, list[tuple[str, str, int, int]]]:
 
 def _property_differences(source: Path) -> list[str]:
     a, b = _opensim(source), _opensim(_written(source))
-    ours, theirs = _wrap_objects(a), _wrap_objects(b)
+    ours, theirs = wrap_objects(a), wrap_objects(b)
     if list(ours) != list(theirs):
         return [f"wrap objects {list(ours)[:5]}... vs {list(theirs)[:5]}..."]
     out = []
@@ -249,7 +254,7 @@ def _property_differences(source: Path) -> list[str]:
 @pytest.mark.parametrize("case", (*CASES, "cyclist"))
 def test_written_wrap_objects_and_path_wraps_are_the_sources(case):
     source = source_model("cyclistFullBodyMuscle") if case == "cyclist" else _case_source(case)
-    n_objects = len(_wrap_objects(_opensim(source)))
+    n_objects = len(wrap_objects(_opensim(source)))
     assert n_objects >= (69 if case == "cyclist" else 1), n_objects
     found = _property_differences(source)
     assert not found, f"{len(found)} differences: " + "; ".join(found[:5])

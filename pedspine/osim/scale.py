@@ -1,15 +1,23 @@
-"""Scaling of a read OpenSim model, body by body (what OpenSim's ScaleTool does, uniform per body).
+"""Scaling of a read OpenSim model, body by body (what OpenSim's ScaleTool does).
 
 A body scaled by a length factor ``s`` has every location fixed in its frame multiplied by ``s``:
 its centre of mass, the joint frames it carries (as parent and as child), the translations of
 joints whose parent it is (functions of coordinates included), its markers, the muscle path
-points on it (moving points' functions included) and its wrap surfaces (placement and
-dimensions, as OpenSim's ScaleTool does with one factor on every axis). Masses are set, not
-scaled; the inertia about the centre of mass follows one of two rules:
+points on it (moving points' functions included) and its wrap surfaces
+(:func:`scale_wrap_object`: placement and dimensions, as OpenSim's ``extendScale`` of each wrap
+class). Masses are set, not scaled; the inertia about the centre of mass follows one of two
+rules:
 
 - ``"mass"``: ``I * m_new / m_old`` (the reference paper's rule for the lower body, §2.1);
 - ``"mass_length2"``: ``I * m_new / m_old * s**2`` (mass distribution preserved, as OpenSim's
   ScaleTool does).
+
+A factor may also be per body axis, ``(sx, sy, sz)`` (OpenSim's non-uniform ScaleSet entry):
+locations then scale elementwise in the body frame, a moving point's x/y/z functions by sx/sy/sz,
+a joint translation along ``axis`` by ``|axis| . (sx, sy, sz)`` (OpenSim's
+``SpatialTransform::scale``, which leaves a translation that is a degree of freedom, the line
+``q``, unscaled) and wrap surfaces as OpenSim scales them; only the ``"mass"`` inertia rule is
+defined for them. pedspine's own pipelines scale uniformly.
 
 Every function here returns a new model and leaves its input unchanged.
 """
@@ -24,6 +32,7 @@ import numpy as np
 from .. import functions as fn
 from ..exceptions import InvalidValueError, UnknownNameError
 from .reader import OsimModel, TransformAxis
+from .wrap_objects import WrapObject
 
 INERTIA_RULES = ("mass", "mass_length2")
 
@@ -36,15 +45,72 @@ def _scaled_function(f: fn.Function, s: float) -> fn.Function:
     return fn.Multiplier(s, f)
 
 
-def _scale_translation(t: np.ndarray, s: float) -> np.ndarray:
+def _scale_translation(t: np.ndarray, s: float | np.ndarray) -> np.ndarray:
     out = np.array(t, dtype=float, copy=True)
     out[:3, 3] *= s
     return out
 
 
-def _check_factor(what: str, value: float) -> None:
-    if not (np.isfinite(value) and value > 0):
-        raise InvalidValueError(what, value, "a finite factor > 0")
+def _check_factor(what: str, value) -> None:
+    values = np.atleast_1d(np.asarray(value, dtype=float))
+    if values.shape not in ((1,), (3,)) or not (np.all(np.isfinite(values)) and np.all(values > 0)):
+        raise InvalidValueError(what, value, "a finite factor > 0 (or three: x, y, z)")
+
+
+def _axis_factor(s: float | np.ndarray, axis: np.ndarray) -> float:
+    """A uniform factor, or OpenSim's for a translation along ``axis``: ``|axis| . s``."""
+    return s if np.ndim(s) == 0 else float(np.abs(axis) @ s)  # type: ignore[return-value]
+
+
+def _is_degree_of_freedom(f: fn.Function) -> bool:
+    return isinstance(f, fn.Linear) and (f.slope, f.intercept) == (1.0, 0.0)
+
+
+def _scaled_axis(t: TransformAxis, s: float | np.ndarray) -> TransformAxis:
+    if np.ndim(s) and _is_degree_of_freedom(t.function):
+        return t  # OpenSim's SpatialTransform::scale leaves a translation coordinate alone
+    f = _scaled_function(t.function, _axis_factor(s, t.axis))
+    return TransformAxis(t.name, t.kind, t.axis, t.coordinate, f)
+
+
+def scale_wrap_object(wrap: WrapObject, factors_xyz) -> WrapObject:
+    """A copy of a wrap surface scaled with its body by ``factors_xyz`` (x, y, z in the body
+    frame), as OpenSim 4.6's ``extendScale`` of each wrap class does it.
+
+    The placement's translation is scaled elementwise, its rotation kept. With ``n_i`` the norm
+    of the surface's i-th axis (in the body frame) times the factors elementwise: a cylinder's
+    radius scales by ``(n_x + n_y) / 2`` and its length by ``n_z``; an ellipsoid's semi-axes by
+    ``n_x``, ``n_y``, ``n_z``; a torus' two radii by ``(n_x + n_y) / 2``; a sphere's radius by
+    the mean of the three factors (whatever its orientation). (OpenSim scales the translation in
+    the coordinates of the frame the object is attached to; pedspine's record is in the body
+    frame, which is the same frame for every wrap object on a body itself -- what pedspine's
+    writer writes.)
+
+    Raises:
+        InvalidValueError: the factors are not three finite numbers > 0.
+    """
+    s = np.asarray(factors_xyz, dtype=float)
+    if s.shape != (3,):
+        raise InvalidValueError("wrap surface scale factors", factors_xyz, "three factors x, y, z")
+    _check_factor(f"scale factors of wrap surface {wrap.name!r}", s)
+    out = copy.deepcopy(wrap)
+    out.transform_body_to_surface = _scale_translation(wrap.transform_body_to_surface, s)
+    n = np.linalg.norm(wrap.transform_body_to_surface[:3, :3] * s[:, None], axis=0)
+    d = wrap.dimensions_m
+    if wrap.kind == "cylinder":
+        out.dimensions_m = (d[0] * ((n[0] + n[1]) * 0.5), d[1] * n[2])
+    elif wrap.kind == "ellipsoid":
+        out.dimensions_m = tuple(float(d[i] * n[i]) for i in range(3))
+    elif wrap.kind == "torus":
+        out.dimensions_m = tuple(float(v * ((n[0] + n[1]) * 0.5)) for v in d)
+    elif wrap.kind == "sphere":
+        out.dimensions_m = (d[0] * (float(s.sum()) / 3.0),)
+    else:
+        raise InvalidValueError(
+            "wrap surface kind", wrap.kind, "cylinder, ellipsoid, torus, sphere"
+        )
+    out.dimensions_m = tuple(float(v) for v in out.dimensions_m)
+    return out
 
 
 def scale_bodies(
@@ -57,7 +123,8 @@ def scale_bodies(
     """A copy of ``model`` with the named bodies scaled.
 
     Args:
-        length_factors: body name -> uniform length factor (1 = unchanged).
+        length_factors: body name -> uniform length factor (1 = unchanged), or three factors
+            (x, y, z in the body frame; module docstring).
         masses_kg: body name -> new mass (kg); bodies not named keep theirs.
         inertia_rule: ``"mass"`` or ``"mass_length2"`` (see the module docstring).
 
@@ -75,10 +142,12 @@ def scale_bodies(
         _check_factor(f"length factor of body {name!r}", s)
     for name, m in masses_kg.items():
         _check_factor(f"mass of body {name!r} (kg)", m)
+    factor = {name: _factor(length_factors.get(name, 1.0)) for name in model.bodies}
+    factor.setdefault("ground", 1.0)
+    if inertia_rule != "mass" and any(np.ndim(s) for s in factor.values()):
+        raise InvalidValueError("inertia_rule", inertia_rule, '"mass" with per-axis length factors')
 
     out = copy.deepcopy(model)
-    factor = {name: float(length_factors.get(name, 1.0)) for name in out.bodies}
-    factor.setdefault("ground", 1.0)
     for name, body in out.bodies.items():
         s = factor[name]
         m_new = float(masses_kg.get(name, body.mass_kg))
@@ -96,26 +165,29 @@ def scale_bodies(
         joint.transform_child_body_to_child_frame = _scale_translation(
             joint.transform_child_body_to_child_frame, sc
         )
-        joint.translations = [
-            TransformAxis(t.name, t.kind, t.axis, t.coordinate, _scaled_function(t.function, sp))
-            for t in joint.translations
-        ]
+        joint.translations = [_scaled_axis(t, sp) for t in joint.translations]
     for muscle in out.muscles:
         for p in muscle.path:
             s = factor[p.body]
             p.location_m = p.location_m * s
             if p.moving_functions is not None:
-                p.moving_functions = tuple(_scaled_function(f, s) for f in p.moving_functions)
+                axis_s = np.broadcast_to(s, 3)
+                p.moving_functions = tuple(
+                    _scaled_function(f, float(a))
+                    for f, a in zip(p.moving_functions, axis_s, strict=True)
+                )
             if p.transform_body_to_frame is not None:
                 p.transform_body_to_frame = _scale_translation(p.transform_body_to_frame, s)
     out.markers = [(n, b, loc * factor[b]) for n, b, loc in out.markers]
-    for w in out.wrap_objects:
-        # OpenSim's WrapObject::extendScale with one factor on every axis: the placement and
-        # every dimension scale with the body
-        s = factor[w.body]
-        w.transform_body_to_surface = _scale_translation(w.transform_body_to_surface, s)
-        w.dimensions_m = tuple(d * s for d in w.dimensions_m)
+    out.wrap_objects = [
+        scale_wrap_object(w, np.broadcast_to(factor[w.body], 3)) for w in out.wrap_objects
+    ]
     return out
+
+
+def _factor(value) -> float | np.ndarray:
+    """A uniform factor as a float, three as an array."""
+    return float(value) if np.ndim(value) == 0 else np.array(value, dtype=float)
 
 
 def scale_muscle_lengths(model: OsimModel, ratios: Mapping[str, float]) -> OsimModel:
