@@ -40,9 +40,9 @@ N_POSES = 20
 CASES = ("cylinder", "sphere", "ellipsoid", "torus", "special")
 
 
-def _record(kind: str, dims, rotation=np.eye(3)) -> WrapObject:
+def _record(kind: str, dims, rotation=None) -> WrapObject:
     t = np.eye(4)
-    t[:3, :3] = rotation
+    t[:3, :3] = np.eye(3) if rotation is None else rotation
     t[:3, 3] = (0.01, -0.2, 0.03)
     osim_type = {"cylinder": "WrapCylinder", "sphere": "WrapSphere"}.get(kind, "WrapEllipsoid")
     return WrapObject("w", osim_type, kind, "thigh", tuple(dims), t, "all", True)
