@@ -33,6 +33,8 @@ VERTEBRA: RGB = (0.96, 0.92, 0.78)
 DISC_FIXED: RGB = (0.55, 0.75, 0.85)
 LOAD_ARROW: RGB = (0.10, 0.60, 0.15)
 SUPPORT_ARROW: RGB = (0.15, 0.15, 0.15)
+#: Wrap surfaces (OpenSim draws them cyan).
+WRAP_SURFACE: RGB = (0.0, 0.8, 0.8)
 
 
 def ramp_color(stops: Sequence[tuple[float, RGB]], value: float) -> RGB:

@@ -54,6 +54,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--html", help="write a self-contained static page here instead of opening the live viewer"
     )
     p.add_argument(
+        "--wrap-surfaces",
+        action="store_true",
+        help="draw the model's wrap surfaces (cylinders, spheres, ellipsoids, tori) too",
+    )
+    p.add_argument(
         "--no-browser",
         action="store_true",
         help="live viewer: print its URL without opening a browser",
@@ -145,13 +150,21 @@ def run(args: argparse.Namespace) -> int:
     elif args.solve:
         result = stand(model, q)
     if args.html:
-        path = meshcat_view.write_html(Path(args.html), model, q, result)
+        path = meshcat_view.write_html(
+            Path(args.html), model, q, result, show_wrap_surfaces=args.wrap_surfaces
+        )
         print(f"wrote {path}")
         return 0
     with stopped_by_signals():
         vis = None
         try:
-            vis = meshcat_view.show(model, q, result, open_browser=not args.no_browser)
+            vis = meshcat_view.show(
+                model,
+                q,
+                result,
+                open_browser=not args.no_browser,
+                show_wrap_surfaces=args.wrap_surfaces,
+            )
             meshcat_view.wait_forever(vis)
         except KeyboardInterrupt:  # while the server starts or the scene is drawn
             pass

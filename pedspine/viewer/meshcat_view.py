@@ -101,6 +101,8 @@ def _solid(g, obj: SceneObject):
         return [("", g.Sphere(obj.size[0]), shift)]
     if obj.kind == "box":
         return [("", g.Box(list(obj.size)), shift)]
+    if obj.kind == "ellipsoid":
+        return [("", g.Ellipsoid(list(obj.size)), shift)]
     if obj.kind == "capsule":
         r = obj.size[1]
         ends = []
@@ -119,16 +121,21 @@ def _solid(g, obj: SceneObject):
     raise InvalidValueError(f"kind of {obj.name!r}", obj.kind, "a solid kind")
 
 
+def _see_through(obj: SceneObject) -> dict:
+    """meshcat material options of a transparent object (none for an opaque one)."""
+    return {} if obj.opacity >= 1.0 else {"transparent": True, "opacity": obj.opacity}
+
+
 def draw_object(g, vis, obj: SceneObject) -> None:
     node = vis[obj.name]
     color = colors.to_hex(obj.color)
     if obj.kind == "polyline":
         pts = np.asarray(obj.points_m, dtype=np.float32).reshape(-1, 3).T
-        material = g.LineBasicMaterial(color=color, linewidth=obj.size[0])
+        material = g.LineBasicMaterial(color=color, linewidth=obj.size[0], **_see_through(obj))
         node.set_object(g.Line(g.PointsGeometry(pts), material))
         node.set_transform(obj.transform)
         return
-    material = g.MeshLambertMaterial(color=color)
+    material = g.MeshLambertMaterial(color=color, **_see_through(obj))
     parts = _solid(g, obj)
     for suffix, geometry, local in parts:
         target = node[suffix] if suffix else node
@@ -284,15 +291,24 @@ def draw_animation(vis, model: Model, frames: Sequence[AnimationFrame], fps: flo
 
 
 def static_html(
-    model: Model, q=None, result=None, *, frames=None, fps: float = 2.0, grid: bool = False
+    model: Model,
+    q=None,
+    result=None,
+    *,
+    frames=None,
+    fps: float = 2.0,
+    grid: bool = False,
+    show_wrap_surfaces: bool = False,
 ) -> str:
     """A self-contained HTML page of the model at q (or of an animation of ``frames``:
-    (q, result) pairs or :class:`AnimationFrame`)."""
+    (q, result) pairs or :class:`AnimationFrame`); ``show_wrap_surfaces``: draw the model's
+    wrap surfaces (a single pose only)."""
     vis, recorder = _recording_visualizer()
     if frames is not None:
         scene = draw_animation(vis, model, _frames(frames), fps)
     else:
-        scene = build_scene(model, model.pose() if q is None else q, result)
+        q = model.pose() if q is None else q
+        scene = build_scene(model, q, result, show_wrap_surfaces=show_wrap_surfaces)
         draw_scene(vis, scene)
     set_stage(vis, scene, grid=grid)
     return page(recorder.commands, scene)
@@ -322,11 +338,21 @@ def live_visualizer(viewer=None, open_browser: bool = True):
     return vis
 
 
-def show(model: Model, q=None, result=None, *, viewer=None, open_browser: bool = True):
+def show(
+    model: Model,
+    q=None,
+    result=None,
+    *,
+    viewer=None,
+    open_browser: bool = True,
+    show_wrap_surfaces: bool = False,
+):
     """Draw the model at q (its default pose if None) in a live meshcat viewer; returns the
-    Visualizer (its ``url()`` is the page). Prints the legend."""
+    Visualizer (its ``url()`` is the page). Prints the legend. ``show_wrap_surfaces``: draw
+    the model's wrap surfaces too."""
     vis = live_visualizer(viewer, open_browser)
-    scene = build_scene(model, model.pose() if q is None else q, result)
+    q = model.pose() if q is None else q
+    scene = build_scene(model, q, result, show_wrap_surfaces=show_wrap_surfaces)
     vis[ROOT].delete()
     draw_scene(vis, scene)
     set_stage(vis, scene)

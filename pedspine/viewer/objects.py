@@ -9,7 +9,8 @@ frame (OpenSim's: Y up, X anterior, Z to the right), lengths in m. Primitive con
 * ``cylinder`` and ``capsule``: axis along the object's y, centred on its origin; size
   ``(length_m, radius_m)`` (a capsule is the cylinder plus a sphere of the same radius at each
   end, its length excludes the end caps).
-* ``sphere``: size ``(radius_m,)``; ``box``: size ``(x_m, y_m, z_m)``, centred.
+* ``sphere``: size ``(radius_m,)``; ``box``: size ``(x_m, y_m, z_m)``, centred;
+  ``ellipsoid``: size ``(a_m, b_m, c_m)``, semi-axes along the object's x, y, z, centred.
 * ``arrow``: along the object's y from its origin (tail) to ``length_m`` (head); size
   ``(length_m, shaft_radius_m)``.
 * ``polyline``: ``points_m`` (k, 3) in the object frame (the identity for muscles: ground);
@@ -25,7 +26,7 @@ import numpy as np
 from ..exceptions import InvalidValueError, UnknownNameError
 from .colors import RGB
 
-KINDS = ("cylinder", "capsule", "sphere", "box", "polyline", "arrow")
+KINDS = ("cylinder", "capsule", "sphere", "box", "ellipsoid", "polyline", "arrow")
 
 
 @dataclass(frozen=True)
@@ -41,6 +42,7 @@ class SceneObject:
         points_m: (k, 3) polyline points in the object frame; None for solids.
         body: the body it is drawn on ("" for overlays that belong to none).
         value: the quantity its colour or size shows (activation, compression N, force N).
+        opacity: 1 opaque ... 0 invisible (wrap surfaces are drawn half transparent).
     """
 
     name: str
@@ -51,6 +53,7 @@ class SceneObject:
     points_m: np.ndarray | None = None
     body: str = ""
     value: float | None = None
+    opacity: float = 1.0
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -132,6 +135,9 @@ def extent_points(o: SceneObject) -> list[np.ndarray]:
     if o.kind == "sphere":
         up = np.array([0.0, o.size[0], 0.0])
         return [origin - up, origin + up]
+    if o.kind == "ellipsoid":
+        axes = o.transform[:3, :3] * np.asarray(o.size)
+        return [origin + s * axes[:, k] for k in range(3) for s in (-1.0, 1.0)]
     if o.kind == "polyline" and o.points_m is not None and len(o.points_m):
         return list(o.points_m @ o.transform[:3, :3].T + origin)
     return [origin]

@@ -4,6 +4,8 @@
 meshcat, so scenes can be tested without a browser. With a
 :class:`~pedspine.statics.result.StaticOptimizationResult`:
 
+* muscles with wraps follow their wrapped paths (the arcs on the surfaces), and the wrap surfaces
+  are drawn when asked for (``show_wrap_surfaces``);
 * muscles are coloured by activation on :data:`~pedspine.viewer.colors.ACTIVATION_RAMP`
   (otherwise all in :data:`~pedspine.viewer.colors.MUSCLE_FIXED`);
 * each intervertebral disc is coloured by its compression in body weights
@@ -24,6 +26,7 @@ from ..statics.loads import as_wrenches
 from . import colors
 from .objects import LegendItem, Scene, SceneObject
 from .skeleton import Posed, placement_along, skeleton
+from .wraps import wrap_surface_objects, wrapped_points_m
 
 #: Arrow length (m) per body weight of force.
 ARROW_M_PER_BODY_WEIGHT = 1.0
@@ -38,14 +41,19 @@ def posed(model: Model, q: np.ndarray) -> Posed:
 
 
 def muscles(model: Model, q: np.ndarray, activations=None) -> list[SceneObject]:
-    """One polyline per muscle through its active path points (ground, m), coloured by its
-    activation when given."""
+    """One polyline per muscle through its active path points (ground, m) -- a muscle with wraps
+    along its wrapped path, arcs on the surfaces (:mod:`.wraps`) -- coloured by its activation
+    when given."""
     geometry = MuscleGeometry(model)
-    state = geometry.at(Frame(model, q), with_moment_arms=False)
+    frame = Frame(model, q)
+    state = geometry.at(frame, with_moment_arms=False)
     which = geometry.point_muscle_index
     out = []
     for i, m in enumerate(model.sidecar.muscles):
-        pts = state.points_in_ground_m[(which == i) & state.active]
+        if m.wraps:
+            pts = wrapped_points_m(frame, m)
+        else:
+            pts = state.points_in_ground_m[(which == i) & state.active]
         a = None if activations is None else float(activations[i])
         color = colors.MUSCLE_FIXED if a is None else colors.ramp_color(colors.ACTIVATION_RAMP, a)
         out.append(
@@ -129,15 +137,20 @@ def legend(result) -> tuple[LegendItem, ...]:
     )
 
 
-def build_scene(model: Model, q: np.ndarray, result=None) -> Scene:
+def build_scene(
+    model: Model, q: np.ndarray, result=None, *, show_wrap_surfaces: bool = False
+) -> Scene:
     """The scene of ``model`` at configuration ``q`` (and a static-optimisation result of that
-    pose, if given: activations, supports, loads, disc compression)."""
+    pose, if given: activations, supports, loads, disc compression); with
+    ``show_wrap_surfaces`` the model's wrap surfaces too (:mod:`.wraps`)."""
     q = model.check_configuration(q)
     p = posed(model, q)
     colours, values = disc_colours(result) if result is not None else (None, None)
     objects = skeleton(p, colours, values)
     activations = None if result is None else result.activations
     objects += muscles(model, q, activations)
+    if show_wrap_surfaces:
+        objects += wrap_surface_objects(Frame(model, q))
     title = f"{model.name}"
     if result is not None:
         objects += force_arrows(p, result)
