@@ -153,3 +153,21 @@ def test_static_page_draws_wrap_surfaces(tmp_path):
     with_surfaces = static_html(model, show_wrap_surfaces=True)
     without = static_html(model)
     assert len(with_surfaces) > len(without)
+
+
+def test_view_command_draws_the_cyclists_wrap_surfaces(tmp_path, capsys):
+    """``pedspine view --wrap-surfaces`` on the shipped cyclist model (69 wrap surfaces): the
+    page has every surface and the wrapping muscles' wrapped paths."""
+    pytest.importorskip("meshcat", reason="the viewer's meshcat extra is not installed")
+    from test_viewer_meshcat import commands_of
+
+    from pedspine.cli import main
+
+    out = tmp_path / "view.html"
+    args = ["view", "--model", "cyclistFullBodyMuscle", "--html", str(out)]
+    assert main([*args, "--wrap-surfaces"]) == 0
+    paths = {c["path"] for c in commands_of(out.read_text())}
+    surfaces = {p for p in paths if p.startswith("/meshcat/pedspine/wrap_surfaces/")}
+    assert len({p.split("/")[4] for p in surfaces}) == 69
+    assert main(args) == 0
+    assert not any("wrap_surfaces" in c["path"] for c in commands_of(out.read_text()))

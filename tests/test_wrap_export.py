@@ -12,6 +12,7 @@ method, range) are the same.
 from __future__ import annotations
 
 import tempfile
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -91,36 +92,48 @@ def _poses(peer, n: int) -> list[dict[str, float]]:
     ]
 
 
-def _geometry_differences(source: Path, n_poses: int) -> tuple[list[str], int, int]:
-    """(failures, muscle-poses compared, muscle-poses where some wrap wrapped) of the source and
-    its written copy in OpenSim."""
+def _geometry_differences(source: Path, n_poses: int) -> Comparison:
+    """The source and its written copy in OpenSim."""
     peers = _opensim(source), _opensim(_written(source))
     return geometry_differences(read_osim(source), *peers, n_poses, source.name)
 
 
-def geometry_differences(model, a, b, n_poses: int, label: str) -> tuple[list[str], int, int]:
-    """(failures, muscle-poses compared, muscle-poses where some wrap wrapped) of two OpenSim
-    peers of ``model`` (pedspine's reading: which muscles wrap, which coordinates they cross)."""
+@dataclass
+class Comparison:
+    """Two OpenSim models' wrapping muscles compared at seeded poses."""
+
+    failures: list[str] = field(default_factory=list)
+    compared: int = 0  # muscle-poses
+    wrapped: int = 0  # muscle-poses where some wrap wrapped
+    worst_length_m: float = 0.0
+    worst_arm_m: float = 0.0
+
+
+def geometry_differences(model, a, b, n_poses: int, label: str) -> Comparison:
+    """The wrapping muscles' lengths and moment arms in two OpenSim peers of ``model``
+    (pedspine's reading: which muscles wrap, which coordinates they cross)."""
     crossed = _crossed_coordinates(model)
     wrapping = [m.name for m in model.muscles if m.path_wraps]
     ma, mb = a.model.getMuscles(), b.model.getMuscles()
-    failures, compared, wrapped = [], 0, 0
+    out = Comparison()
     for k, pose in enumerate(_poses(a, n_poses)):
         a.set_pose(pose)
         b.set_pose(pose)
         for name in wrapping:
             pa, pb = ma.get(name), mb.get(name)
             la, lb = pa.getLength(a.state), pb.getLength(b.state)
-            compared += 1
-            wrapped += _wraps_at(pa, a.state)
+            out.compared += 1
+            out.wrapped += _wraps_at(pa, a.state)
+            out.worst_length_m = max(out.worst_length_m, abs(la - lb))
             if abs(la - lb) > LENGTH_TOL_M:
-                failures.append(f"{label} pose {k} {name}: length {la!r} vs {lb!r} m")
+                out.failures.append(f"{label} pose {k} {name}: length {la!r} vs {lb!r} m")
             for c in crossed[name]:
                 ra = pa.computeMomentArm(a.state, a.coordinates[c])
                 rb = pb.computeMomentArm(b.state, b.coordinates[c])
+                out.worst_arm_m = max(out.worst_arm_m, abs(ra - rb))
                 if abs(ra - rb) > ARM_TOL_M:
-                    failures.append(f"{label} pose {k} {name} {c}: arm {ra!r} vs {rb!r} m")
-    return failures, compared, wrapped
+                    out.failures.append(f"{label} pose {k} {name} {c}: arm {ra!r} vs {rb!r} m")
+    return out
 
 
 def _wraps_at(muscle, state) -> bool:
@@ -137,20 +150,18 @@ def _active_points(path, state) -> int:
 
 @pytest.mark.parametrize("case", CASES)
 def test_written_wraps_give_opensims_lengths_and_moment_arms(case):
-    failures, compared, wrapped = _geometry_differences(_case_source(case), N_POSES)
-    assert compared >= 20 * N_POSES and wrapped > compared // 10, (case, compared, wrapped)
-    assert not failures, f"{len(failures)} differences: " + "; ".join(failures[:5])
+    c = _geometry_differences(_case_source(case), N_POSES)
+    assert c.compared >= 20 * N_POSES and c.wrapped > c.compared // 10, (case, c)
+    assert not c.failures, f"{len(c.failures)} differences: " + "; ".join(c.failures[:5])
 
 
 @pytest.mark.parametrize("n_poses", slow_except([3, N_POSES], [3]))
 def test_written_cyclist_wraps_give_opensims_lengths_and_moment_arms(n_poses):
     """The cyclist model's 66 wrapping muscles (60 cylinders, 9 ellipsoids), 3 seeded poses
     (20 in the slow run)."""
-    failures, compared, wrapped = _geometry_differences(
-        source_model("cyclistFullBodyMuscle"), n_poses
-    )
-    assert compared == 66 * n_poses and wrapped > compared // 4, (compared, wrapped)
-    assert not failures, f"{len(failures)} differences: " + "; ".join(failures[:5])
+    c = _geometry_differences(source_model("cyclistFullBodyMuscle"), n_poses)
+    assert c.compared == 66 * n_poses and c.wrapped > c.compared // 4, (c.compared, c.wrapped)
+    assert not c.failures, f"{len(c.failures)} differences: " + "; ".join(c.failures[:5])
 
 
 def _vec3(v) -> np.ndarray:
@@ -258,3 +269,19 @@ def test_written_wrap_objects_and_path_wraps_are_the_sources(case):
     assert n_objects >= (69 if case == "cyclist" else 1), n_objects
     found = _property_differences(source)
     assert not found, f"{len(found)} differences: " + "; ".join(found[:5])
+
+
+def main() -> None:
+    """Print the figures docs/wrapping.md quotes (source vs written copy, in OpenSim)."""
+    print("model        muscle-poses  wrapped  worst |dL| (m)  worst |dr| (m)")
+    for name in (*CASES, "cyclist"):
+        source = source_model("cyclistFullBodyMuscle") if name == "cyclist" else None
+        c = _geometry_differences(source or _case_source(name), N_POSES)
+        print(
+            f"{name:12s} {c.compared:12d} {c.wrapped:8d}  {c.worst_length_m:14.2e}  "
+            f"{c.worst_arm_m:14.2e}"
+        )
+
+
+if __name__ == "__main__":
+    main()

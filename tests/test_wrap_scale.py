@@ -149,16 +149,16 @@ def test_scaled_wrapped_lengths_and_moment_arms_are_opensims(case):
 
     source = _case(case).osim_path
     scaled, path = _pedspine_scaled(source)
-    failures, compared, wrapped = geometry_differences(
+    c = geometry_differences(
         scaled, _opensim_scaled(source), OpenSimPeer(path), N_POSES, f"scaled {case}"
     )
-    assert compared >= 20 * N_POSES and wrapped > compared // 10, (case, compared, wrapped)
-    assert not failures, f"{len(failures)} differences: " + "; ".join(failures[:5])
+    assert c.compared >= 20 * N_POSES and c.wrapped > c.compared // 10, (case, c)
+    assert not c.failures, f"{len(c.failures)} differences: " + "; ".join(c.failures[:5])
 
 
 @requires_opensim
 @pytest.mark.opensim
-@pytest.mark.parametrize("case", ("cylinder", "special"))
+@pytest.mark.parametrize("case", CASES)
 def test_pedspines_wrapped_lengths_of_its_scaled_model_are_opensims(case):
     """pedspine's own wrapping (pedspine.muscles.wrapping) on its scaled model, imported."""
     from wrap_cases import random_poses
@@ -203,3 +203,34 @@ def test_uniform_scale_bodies_scales_surfaces_by_the_factor():
         assert b.transform_body_to_surface[:3, 3] == pytest.approx(
             1.3 * a.transform_body_to_surface[:3, 3], rel=1e-15
         )
+
+
+def main() -> None:
+    """Print the figures docs/wrapping.md quotes: pedspine's scaled model (written) against
+    OpenSim's, in OpenSim."""
+    from test_wrap_export import geometry_differences, wrap_objects
+
+    from pedspine.osim.peer import OpenSimPeer
+
+    print("case       worst dimension/placement diff (m)  worst |dL| (m)  worst |dr| (m)")
+    for case in CASES:
+        source = _case(case).osim_path
+        scaled, path = _pedspine_scaled(source)
+        theirs = _opensim_scaled(source)
+        props = wrap_objects(theirs)
+        worst = 0.0
+        for w in scaled.wrap_objects:
+            t = props[w.name]
+            keys = ("radius", "length", "dimensions", "inner_radius", "outer_radius")
+            dims = [t.get(k) for k in keys]
+            ref = np.concatenate([np.atleast_1d(d) for d in dims if d is not None])
+            worst = max(worst, float(np.max(np.abs(np.array(w.dimensions_m) - ref))))
+            worst = max(
+                worst, float(np.max(np.abs(w.transform_body_to_surface[:3, 3] - t["translation"])))
+            )
+        c = geometry_differences(scaled, theirs, OpenSimPeer(path), N_POSES, case)
+        print(f"{case:10s} {worst:35.2e}  {c.worst_length_m:14.2e}  {c.worst_arm_m:14.2e}")
+
+
+if __name__ == "__main__":
+    main()
