@@ -171,3 +171,18 @@ def test_view_command_draws_the_cyclists_wrap_surfaces(tmp_path, capsys):
     assert len({p.split("/")[4] for p in surfaces}) == 69
     assert main(args) == 0
     assert not any("wrap_surfaces" in c["path"] for c in commands_of(out.read_text()))
+
+
+def test_animation_page_draws_wrap_surfaces_in_every_frame():
+    pytest.importorskip("meshcat", reason="the viewer's meshcat extra is not installed")
+    from test_viewer_meshcat import commands_of
+
+    from pedspine.viewer.meshcat_view import static_html
+
+    model = _case("special").model
+    frames = [(model.configuration(p), None) for p in _poses(2)]
+    page = static_html(model, frames=frames, show_wrap_surfaces=True)
+    paths = {c["path"] for c in commands_of(page) if "/wrap_surfaces/" in c["path"]}
+    for i in range(2):
+        drawn = {p.split("/wrap_surfaces/")[1] for p in paths if f"/frames/{i}/" in p}
+        assert drawn == {s.name for s in model.sidecar.wrap_surfaces}, i

@@ -272,11 +272,21 @@ def _frames(frames: Iterable) -> list[AnimationFrame]:
     return out
 
 
-def draw_animation(vis, model: Model, frames: Sequence[AnimationFrame], fps: float) -> Scene:
+def draw_animation(
+    vis,
+    model: Model,
+    frames: Sequence[AnimationFrame],
+    fps: float,
+    *,
+    show_wrap_surfaces: bool = False,
+) -> Scene:
     """Each frame's scene under ``pedspine/frames/<i>``, shown one at a time by a meshcat
     animation of their visibility (meshcat's play controls step through them)."""
     _, _, anim = meshcat_modules()
-    scenes = [build_scene(f.model or model, f.q, f.result) for f in frames]
+    scenes = [
+        build_scene(f.model or model, f.q, f.result, show_wrap_surfaces=show_wrap_surfaces)
+        for f in frames
+    ]
     for i, scene in enumerate(scenes):
         draw_scene(vis, scene, f"{ROOT}/frames/{i}")
         vis[f"{ROOT}/frames/{i}"].set_property("visible", i == 0)
@@ -302,10 +312,12 @@ def static_html(
 ) -> str:
     """A self-contained HTML page of the model at q (or of an animation of ``frames``:
     (q, result) pairs or :class:`AnimationFrame`); ``show_wrap_surfaces``: draw the model's
-    wrap surfaces (a single pose only)."""
+    wrap surfaces too."""
     vis, recorder = _recording_visualizer()
     if frames is not None:
-        scene = draw_animation(vis, model, _frames(frames), fps)
+        scene = draw_animation(
+            vis, model, _frames(frames), fps, show_wrap_surfaces=show_wrap_surfaces
+        )
     else:
         q = model.pose() if q is None else q
         scene = build_scene(model, q, result, show_wrap_surfaces=show_wrap_surfaces)
@@ -360,13 +372,22 @@ def show(
     return vis
 
 
-def animate(model: Model, frames, *, fps: float = 2.0, viewer=None, open_browser: bool = True):
+def animate(
+    model: Model,
+    frames,
+    *,
+    fps: float = 2.0,
+    viewer=None,
+    open_browser: bool = True,
+    show_wrap_surfaces: bool = False,
+):
     """Play a sequence of frames ((q, result) pairs, (q, result, model) triples or
     :class:`AnimationFrame`) in a live viewer, e.g. a flexion ramp on one model, or an age sweep
-    with each frame's own model; meshcat's animation controls replay it."""
+    with each frame's own model; meshcat's animation controls replay it. ``show_wrap_surfaces``:
+    draw the models' wrap surfaces too."""
     vis = live_visualizer(viewer, open_browser)
     vis[ROOT].delete()
-    scene = draw_animation(vis, model, _frames(frames), fps)
+    scene = draw_animation(vis, model, _frames(frames), fps, show_wrap_surfaces=show_wrap_surfaces)
     set_stage(vis, scene)
     print(legend_text(scene))
     return vis
