@@ -285,3 +285,49 @@ def main() -> None:
 
 if __name__ == "__main__":
     main()
+
+
+def _frames_source() -> Path:
+    """The special case with the pelvis' wrap objects moved to ground (the pelvis is welded to it
+    at the identity) and the thigh's to a rotated, translated offset frame of the thigh."""
+    import re
+
+    from wrap_cases import special_case
+    from wrap_osim import wrap_model_text
+
+    text = wrap_model_text(*special_case())
+    sets = dict(re.findall(r'<Body name="(\w+)">.*?(<WrapObjectSet>.*?</WrapObjectSet>)', text))
+    text = text.replace(sets["pelvis"], "").replace(sets["thigh"], "")
+    text = text.replace(
+        '<Model name="wraps">',
+        f'<Model name="wraps"><Ground name="ground">{sets["pelvis"]}</Ground>',
+    )
+    thigh_objects = sets["thigh"]
+    text = text.replace(
+        '<Body name="thigh"><mass>2</mass><mass_center>0 -0.1 0</mass_center>'
+        "<inertia>0.01 0.01 0.01 0 0 0</inertia>",
+        '<Body name="thigh"><mass>2</mass><mass_center>0 -0.1 0</mass_center>'
+        '<inertia>0.01 0.01 0.01 0 0 0</inertia><components><PhysicalOffsetFrame name="wf">'
+        "<socket_parent>/bodyset/thigh</socket_parent><translation>0.002 -0.003 0.001"
+        f"</translation><orientation>0.05 -0.03 0.04</orientation>{thigh_objects}"
+        "</PhysicalOffsetFrame></components>",
+    )
+    assert text.count("<WrapObjectSet>") == 2
+    path = Path(tempfile.mkdtemp(prefix="pedspine-wrap-frames-")) / "wrap_frames.osim"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def test_wraps_on_ground_and_offset_frames_are_written_in_their_bodies():
+    """The writer resolves a wrap object's frame into its body (ground's objects stay on ground);
+    OpenSim sees the same surfaces and the same paths (the properties in the body frame)."""
+    source = _frames_source()
+    text = write_osim(read_osim(source), approximation=None)
+    # two sets: ground's and the thigh's (the offset frame's objects, in the thigh's frame)
+    assert text.count("<WrapObjectSet") == 2 and '<Ground name="ground">' in text
+    assert 'name="wf"' not in text
+    c = _geometry_differences(source, N_POSES)
+    assert c.compared >= 20 * N_POSES and c.wrapped > c.compared // 10, c
+    assert not c.failures, f"{len(c.failures)} differences: " + "; ".join(c.failures[:5])
+    found = _property_differences(source)
+    assert not found, f"{len(found)} differences: " + "; ".join(found[:5])
