@@ -1,7 +1,8 @@
 """pedspine's per-body scaling (pedspine.osim.scale) against OpenSim 4.6's Model.scale.
 
 Both scale the same model, Gait2354 with its knee splines replaced by the importer's lines (so
-that the URDF is exact at every pose), by the same per-body factors. OpenSim then rescales
+that the URDF is exact at every pose), by the same per-body factors: one per body, and (the
+second parameter) three per body, different on each axis. OpenSim then rescales
 each muscle's optimal fibre and tendon slack lengths by its path length ratio at the pose it was
 scaled in; pedspine does the same with ``scale_muscle_lengths``. Compared: body placements and
 muscle path lengths at seeded random poses, and the muscles' scaled lengths.
@@ -28,6 +29,17 @@ FACTORS = {
     "toes_l": 1.15,
     "pelvis": 1.04,
 }
+#: the same bodies with a factor per body axis (OpenSim's non-uniform ScaleSet entries)
+PER_AXIS_FACTORS = {
+    "femur_r": (1.05, 1.1, 0.95),
+    "tibia_r": (1.12, 1.07, 0.9),
+    "femur_l": (0.92, 0.97, 1.08),
+    "tibia_l": (0.95, 0.9, 1.1),
+    "calcn_l": (1.15, 1.05, 1.0),
+    "talus_l": (1.1, 1.15, 0.95),
+    "toes_l": (1.15, 1.0, 1.2),
+    "pelvis": (1.04, 0.96, 1.1),
+}
 POSITION_TOL_M = 1e-9
 ORIENTATION_TOL_RAD = 1e-9
 LENGTH_TOL_M = 1e-9
@@ -36,9 +48,9 @@ N_POSES = 8
 pytestmark = [requires_opensim, pytest.mark.opensim]
 
 
-@pytest.fixture(scope="module")
-def scaled_pair(tmp_path_factory):
-    """(pedspine model, OpenSim peer, pedspine muscle records) of the scaled model."""
+@pytest.fixture(scope="module", params=["uniform", "per_axis"])
+def scaled_pair(tmp_path_factory, request):
+    """(pedspine model, OpenSim peer) of the scaled model: one factor per body, or three."""
     from test_osim_vs_opensim import linearise
 
     from pedspine.models.base.build import loaded
@@ -57,17 +69,18 @@ def scaled_pair(tmp_path_factory):
     model = osim.Model(str(linear))
     state = model.initSystem()
     scale_set = osim.ScaleSet()
-    for body, s in FACTORS.items():
+    factors = FACTORS if request.param == "uniform" else PER_AXIS_FACTORS
+    for body, s in factors.items():
         scale = osim.Scale()
         scale.setSegmentName(body)
-        scale.setScaleFactors(osim.Vec3(s, s, s))
+        scale.setScaleFactors(osim.Vec3(*np.broadcast_to(s, 3)))
         scale.setApply(True)
         scale_set.cloneAndAppend(scale)
     model.scale(state, scale_set, True, -1.0)
 
     read = read_osim(linear)
     before, _ = loaded(read)
-    scaled = scale_bodies(read, FACTORS)
+    scaled = scale_bodies(read, factors)
     after, _ = loaded(scaled)
 
     def lengths(m):

@@ -25,7 +25,7 @@ Every function here returns a new model and leaves its input unchanged.
 from __future__ import annotations
 
 import copy
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -115,7 +115,7 @@ def scale_wrap_object(wrap: WrapObject, factors_xyz) -> WrapObject:
 
 def scale_bodies(
     model: OsimModel,
-    length_factors: Mapping[str, float],
+    length_factors: Mapping[str, float | Sequence[float]],
     masses_kg: Mapping[str, float] | None = None,
     *,
     inertia_rule: str = "mass",
@@ -130,7 +130,8 @@ def scale_bodies(
 
     Raises:
         UnknownNameError: a body the model does not have.
-        InvalidValueError: a factor or mass that is not finite and positive, or an unknown rule.
+        InvalidValueError: a factor or mass that is not finite and positive, an unknown rule,
+            or per-axis factors with a rule other than ``"mass"``.
     """
     masses_kg = dict(masses_kg or {})
     if inertia_rule not in INERTIA_RULES:
