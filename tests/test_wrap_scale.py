@@ -249,3 +249,55 @@ def test_per_axis_factors_are_checked_before_any_work():
         scale_bodies(model, {"thigh": (1.0, 1.1)})
     with pytest.raises(InvalidValueError, match="thigh"):
         scale_bodies(model, {"thigh": (1.0, 0.0, 1.0)})
+
+
+def _with_wraps(base):
+    """The base model with a cylinder on femur_r and an ellipsoid on tibia_l (no muscle uses
+    them: the build's muscle lengths stay straight lines)."""
+    from pedspine import spatial
+
+    out = copy.deepcopy(base)
+    for name, kind, body, dims, angles, at in (
+        ("test_cyl", "cylinder", "femur_r", (0.03, 0.12), (0.2, -0.4, 0.1), (0.01, -0.38, 0.0)),
+        ("test_ell", "ellipsoid", "tibia_l", (0.02, 0.05, 0.03), (0.0, 0.3, -0.2), (0.0, -0.1, 0)),
+    ):
+        t = spatial.transform(spatial.body_fixed_xyz(np.array(angles)), np.array(at))
+        osim_type = "WrapCylinder" if kind == "cylinder" else "WrapEllipsoid"
+        out.wrap_objects.append(WrapObject(name, osim_type, kind, body, dims, t, "+x", True))
+    return out
+
+
+@requires_opensim
+@pytest.mark.opensim
+def test_pediatric_build_scales_the_base_models_wraps(monkeypatch):
+    """A base model that carries wrap surfaces gives a pediatric model whose surfaces are scaled
+    by their bodies' length factors, in its sidecar (format 2) and in its .osim as OpenSim reads
+    it."""
+    from test_wrap_export import wrap_objects
+
+    from pedspine.models import pediatric, segments
+    from pedspine.models.recipe import recipe_for
+    from pedspine.osim.peer import OpenSimPeer
+
+    base = pediatric.base_model("male")
+    monkeypatch.setattr(pediatric, "base_model", lambda sex: _with_wraps(base))
+    build = pediatric.build_pediatric(recipe_for("male", 10), "male_10_wraps")
+    factors = segments.body_length_factors(build.report["length_factors"])
+    source = {w.name: w for w in _with_wraps(base).wrap_objects}
+    folder = Path(tempfile.mkdtemp(prefix="pedspine-wrap-pediatric-"))
+    (folder / "m.osim").write_text(build.files()["male_10_wraps.osim"], encoding="utf-8")
+    theirs = wrap_objects(OpenSimPeer(folder / "m.osim"))
+    sidecar = {s["name"]: s for s in build.conversion.sidecar["wrap_surfaces"]}
+    assert sorted(theirs) == sorted(sidecar) == sorted(source)
+    for name, w in source.items():
+        s = factors[w.body]
+        assert s != pytest.approx(1.0, abs=0.05), (name, s)
+        expected = np.array(w.dimensions_m) * s
+        t = theirs[name]
+        read = t.get("dimensions", np.concatenate([t.get("radius", []), t.get("length", [])]))
+        assert np.allclose(read, expected, rtol=PROPERTY_TOL), (name, read, expected)
+        assert np.allclose(sidecar[name]["dimensions_m"], expected, rtol=PROPERTY_TOL), name
+        at = w.transform_body_to_surface[:3, 3] * s
+        assert np.allclose(t["translation"], at, rtol=PROPERTY_TOL, atol=1e-15), name
+        assert np.allclose(t["rotation"], w.transform_body_to_surface[:3, :3], atol=1e-11), name
+    assert build.conversion.sidecar["format_version"] == 2
