@@ -101,6 +101,8 @@ def _solid(g, obj: SceneObject):
         return [("", g.Sphere(obj.size[0]), shift)]
     if obj.kind == "box":
         return [("", g.Box(list(obj.size)), shift)]
+    if obj.kind == "ellipsoid":
+        return [("", g.Ellipsoid(list(obj.size)), shift)]
     if obj.kind == "capsule":
         r = obj.size[1]
         ends = []
@@ -119,16 +121,21 @@ def _solid(g, obj: SceneObject):
     raise InvalidValueError(f"kind of {obj.name!r}", obj.kind, "a solid kind")
 
 
+def _see_through(obj: SceneObject) -> dict:
+    """meshcat material options of a transparent object (none for an opaque one)."""
+    return {} if obj.opacity >= 1.0 else {"transparent": True, "opacity": obj.opacity}
+
+
 def draw_object(g, vis, obj: SceneObject) -> None:
     node = vis[obj.name]
     color = colors.to_hex(obj.color)
     if obj.kind == "polyline":
         pts = np.asarray(obj.points_m, dtype=np.float32).reshape(-1, 3).T
-        material = g.LineBasicMaterial(color=color, linewidth=obj.size[0])
+        material = g.LineBasicMaterial(color=color, linewidth=obj.size[0], **_see_through(obj))
         node.set_object(g.Line(g.PointsGeometry(pts), material))
         node.set_transform(obj.transform)
         return
-    material = g.MeshLambertMaterial(color=color)
+    material = g.MeshLambertMaterial(color=color, **_see_through(obj))
     parts = _solid(g, obj)
     for suffix, geometry, local in parts:
         target = node[suffix] if suffix else node
@@ -265,11 +272,21 @@ def _frames(frames: Iterable) -> list[AnimationFrame]:
     return out
 
 
-def draw_animation(vis, model: Model, frames: Sequence[AnimationFrame], fps: float) -> Scene:
+def draw_animation(
+    vis,
+    model: Model,
+    frames: Sequence[AnimationFrame],
+    fps: float,
+    *,
+    show_wrap_surfaces: bool = False,
+) -> Scene:
     """Each frame's scene under ``pedspine/frames/<i>``, shown one at a time by a meshcat
     animation of their visibility (meshcat's play controls step through them)."""
     _, _, anim = meshcat_modules()
-    scenes = [build_scene(f.model or model, f.q, f.result) for f in frames]
+    scenes = [
+        build_scene(f.model or model, f.q, f.result, show_wrap_surfaces=show_wrap_surfaces)
+        for f in frames
+    ]
     for i, scene in enumerate(scenes):
         draw_scene(vis, scene, f"{ROOT}/frames/{i}")
         vis[f"{ROOT}/frames/{i}"].set_property("visible", i == 0)
@@ -284,15 +301,26 @@ def draw_animation(vis, model: Model, frames: Sequence[AnimationFrame], fps: flo
 
 
 def static_html(
-    model: Model, q=None, result=None, *, frames=None, fps: float = 2.0, grid: bool = False
+    model: Model,
+    q=None,
+    result=None,
+    *,
+    frames=None,
+    fps: float = 2.0,
+    grid: bool = False,
+    show_wrap_surfaces: bool = False,
 ) -> str:
     """A self-contained HTML page of the model at q (or of an animation of ``frames``:
-    (q, result) pairs or :class:`AnimationFrame`)."""
+    (q, result) pairs or :class:`AnimationFrame`); ``show_wrap_surfaces``: draw the model's
+    wrap surfaces too."""
     vis, recorder = _recording_visualizer()
     if frames is not None:
-        scene = draw_animation(vis, model, _frames(frames), fps)
+        scene = draw_animation(
+            vis, model, _frames(frames), fps, show_wrap_surfaces=show_wrap_surfaces
+        )
     else:
-        scene = build_scene(model, model.pose() if q is None else q, result)
+        q = model.pose() if q is None else q
+        scene = build_scene(model, q, result, show_wrap_surfaces=show_wrap_surfaces)
         draw_scene(vis, scene)
     set_stage(vis, scene, grid=grid)
     return page(recorder.commands, scene)
@@ -322,11 +350,21 @@ def live_visualizer(viewer=None, open_browser: bool = True):
     return vis
 
 
-def show(model: Model, q=None, result=None, *, viewer=None, open_browser: bool = True):
+def show(
+    model: Model,
+    q=None,
+    result=None,
+    *,
+    viewer=None,
+    open_browser: bool = True,
+    show_wrap_surfaces: bool = False,
+):
     """Draw the model at q (its default pose if None) in a live meshcat viewer; returns the
-    Visualizer (its ``url()`` is the page). Prints the legend."""
+    Visualizer (its ``url()`` is the page). Prints the legend. ``show_wrap_surfaces``: draw
+    the model's wrap surfaces too."""
     vis = live_visualizer(viewer, open_browser)
-    scene = build_scene(model, model.pose() if q is None else q, result)
+    q = model.pose() if q is None else q
+    scene = build_scene(model, q, result, show_wrap_surfaces=show_wrap_surfaces)
     vis[ROOT].delete()
     draw_scene(vis, scene)
     set_stage(vis, scene)
@@ -334,13 +372,22 @@ def show(model: Model, q=None, result=None, *, viewer=None, open_browser: bool =
     return vis
 
 
-def animate(model: Model, frames, *, fps: float = 2.0, viewer=None, open_browser: bool = True):
+def animate(
+    model: Model,
+    frames,
+    *,
+    fps: float = 2.0,
+    viewer=None,
+    open_browser: bool = True,
+    show_wrap_surfaces: bool = False,
+):
     """Play a sequence of frames ((q, result) pairs, (q, result, model) triples or
     :class:`AnimationFrame`) in a live viewer, e.g. a flexion ramp on one model, or an age sweep
-    with each frame's own model; meshcat's animation controls replay it."""
+    with each frame's own model; meshcat's animation controls replay it. ``show_wrap_surfaces``:
+    draw the models' wrap surfaces too."""
     vis = live_visualizer(viewer, open_browser)
     vis[ROOT].delete()
-    scene = draw_animation(vis, model, _frames(frames), fps)
+    scene = draw_animation(vis, model, _frames(frames), fps, show_wrap_surfaces=show_wrap_surfaces)
     set_stage(vis, scene)
     print(legend_text(scene))
     return vis
