@@ -22,7 +22,6 @@ from ...osim.reader import GROUND, Muscle, OsimModel
 SIDES = ("r", "l")
 LEG_SEGMENTS = ("femur", "tibia", "patella", "talus", "calcn", "toes")
 PELVIS_BODIES = ("pelvis", "sacrum")
-ARM_BODY = re.compile(r"^(humerus|ulna|radius|hand)_[rlRL]$")
 #: markers of the trunk model that stay meaningful on Gait2354's calcaneus (same frame: the
 #: subtalar and mtp joints sit at the same places in both models' talus and calcaneus)
 FOOT_MARKERS = ("cal", "toe", "mt1", "mt5")
@@ -34,12 +33,11 @@ N_PSOAS_INFERIOR_POINTS = 4  # reference paper §2.1: taken from Gait2354's psoa
 class Change:
     """One change made to the sources: what was touched, what was done and why."""
 
-    kind: str  # "body" | "joint" | "coordinate" | "coupler" | "muscle" | "marker" | "model"
+    #: "body" | "joint" | "coordinate" | "coupler" | "muscle" | "wrap_object" | "marker" | "model"
+    kind: str
     name: str
     action: str  # "kept" | "removed" | "replaced" | "modified" | "added" | "locked"
     reason: str
-    #: a muscle removed because it needs wrapping: the bodies its path attached to
-    wrapping_bodies: tuple[str, ...] = ()
 
     def to_dict(self) -> dict[str, object]:
         out: dict[str, object] = {
@@ -48,8 +46,6 @@ class Change:
             "action": self.action,
             "reason": self.reason,
         }
-        if self.wrapping_bodies:
-            out["wrapping_bodies"] = list(self.wrapping_bodies)
         return out
 
 
@@ -190,35 +186,17 @@ def merge_trunk_and_legs(
                     "the added path length",
                 )
             )
-        elif m.wrap_objects and any(ARM_BODY.match(b) for b in bodies):
+        elif m.path_wraps:
             changes.append(
                 Change(
                     "muscle",
                     m.name,
-                    "removed",
-                    f"arm muscle that needs wrapping ({', '.join(m.wrap_objects)}): pedspine "
-                    "does not model wrapping and a straight line would cross the bone; the "
-                    "coordinates it crosses are left to reserve torques where no other muscle "
-                    "actuates them",
-                    wrapping_bodies=tuple(sorted(bodies)),
+                    "kept",
+                    f"wraps over {', '.join(w.wrap_object for w in m.path_wraps)} "
+                    "(the wrap surfaces and the muscle's PathWrapSet, order and range kept; "
+                    "the statics wrap it as OpenSim 4.6 does, docs/wrapping.md)",
                 )
             )
-            continue
-        elif m.wrap_objects:
-            changes.append(
-                Change(
-                    "muscle",
-                    m.name,
-                    "removed",
-                    f"trunk muscle that needs wrapping ({', '.join(m.wrap_objects)}): its "
-                    "straight line between the same points is not a substitute (for the "
-                    "transversus fascicles it is about half OpenSim's wrapped length, with "
-                    "lateral-bending moment arms up to 0.15 m off); the coordinates it crosses "
-                    "stay actuated by the other trunk muscles",
-                    wrapping_bodies=tuple(sorted(bodies)),
-                )
-            )
-            continue
         muscles.append(m)
     for m in legs.muscles:
         bodies = _bodies_of(m)
@@ -248,9 +226,16 @@ def merge_trunk_and_legs(
                 )
             )
     out.muscles = muscles
-    # every muscle that wraps was removed above: their wrap objects are not carried over (the
-    # trunk model's leg ones sit on replaced bodies; issue 19 brings the wrapping muscles back)
+    # wrap objects: those a kept muscle wraps over (the arm muscles' on the scapulae, humeri
+    # and radii, the transversus' on the abdominal helper bodies) stay; the others, all on the
+    # trunk model's leg bodies that Gait2354's replace, go with their leg muscles
     used = {w.wrap_object for m in muscles for w in m.path_wraps}
+    for w in out.wrap_objects:
+        if w.name in used and w.body not in out.bodies:
+            raise ModelMismatchError(f"wrap object {w.name!r} of a kept muscle is on {w.body!r}")
+        if w.name not in used:
+            why = "on a replaced leg body" if is_leg_body(w.body) else "no kept muscle wraps on it"
+            changes.append(Change("wrap_object", w.name, "removed", f"{why} ({w.body})"))
     out.wrap_objects = [w for w in out.wrap_objects if w.name in used]
     out.unsupported_wrap_objects = [u for u in out.unsupported_wrap_objects if u[1] in used]
 

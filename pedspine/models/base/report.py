@@ -29,29 +29,11 @@ GROUND_COORDINATES = (
 )
 
 
-def _subtrees(model: Model) -> dict[str, set[str]]:
-    """Joint name -> the bodies its child carries (the child and everything below it)."""
-    children: dict[str, list[str]] = {}
-    for j in model.sidecar.joints:
-        children.setdefault(j.parent, []).append(j.child)
-
-    def below(body: str) -> set[str]:
-        out = {body}
-        for c in children.get(body, ()):
-            out |= below(c)
-        return out
-
-    return {j.name: below(j.child) for j in model.sidecar.joints}
-
-
-def reserve_actuated(model: Model, changes) -> list[dict[str, str]]:
+def reserve_actuated(model: Model) -> list[dict[str, str]]:
     """Independent coordinates the muscles cannot actuate both ways (at the neutral pose), with
-    the reason: no muscle crosses them, or every muscle that does pulls the same way; and the
-    muscles removed for wrapping that crossed them (those whose path attached to bodies on
-    both sides of the coordinate's joint)."""
+    the reason: no muscle crosses them, or every muscle that does pulls the same way."""
     arms = MuscleGeometry(model).at(model.pose()).moment_arms.tocsc()
     muscles = [m.name for m in model.sidecar.muscles]
-    subtree = _subtrees(model)
     out = []
     for k, c in enumerate(model.independent_coordinates):
         col = arms[:, k].toarray().ravel()
@@ -66,15 +48,6 @@ def reserve_actuated(model: Model, changes) -> list[dict[str, str]]:
         else:
             one_way = pos if len(pos) else neg
             reason = "its muscles all pull one way (" + ", ".join(muscles[i] for i in one_way) + ")"
-        below = subtree[model.coordinates[c].joint]
-        removed = [
-            ch.name
-            for ch in changes
-            if ch.wrapping_bodies
-            and 0 < len(below & set(ch.wrapping_bodies)) < len(ch.wrapping_bodies)
-        ]
-        if removed:
-            reason += "; muscles removed because they need wrapping: " + ", ".join(removed)
         out.append({"coordinate": c, "reason": reason})
     return out
 
@@ -163,7 +136,7 @@ def build_report(
         },
         "segments": segment_table(model, {n: b.mass_kg for n, b in bodies.items()}),
         "body_masses_kg": {n: b.mass_kg for n, b in bodies.items()},
-        "reserve_actuated_coordinates": reserve_actuated(model, changes),
+        "reserve_actuated_coordinates": reserve_actuated(model),
         "approximations": conv["approximated_joints"],
         "changes": [c.to_dict() for c in changes],
     }

@@ -1,0 +1,91 @@
+"""The 24 wrapping muscles of the base models (triceps, anconeus, supinator, biceps,
+brachioradialis on both arms; transversus TR2-TR5 on both sides) in the URDF + sidecar against
+the shipped ``.osim`` in OpenSim 4.6: path length within 1e-6 m and the moment arm about every
+independent coordinate within 1e-5 m (per rad) at 20 seeded poses of each base model.
+
+The peer is the model's own ``.osim`` (``urdf/base/NAME/NAME.osim``) as the build writes it,
+read by OpenSim (``GeometryPath.getLength``, ``Muscle.computeMomentArm``), not by pedspine.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import REPO, requires_opensim
+
+from pedspine.frame import Frame
+from pedspine.model import Model
+from pedspine.muscles.geometry import MuscleGeometry
+
+LENGTH_TOL_M = 1e-6
+ARM_TOL_M = 1e-5  # m per rad
+N_POSES = 20
+POSE_SEED = 19
+#: every muscle of the base models that wraps (docs/base_models.md, Wrapping)
+WRAPPING = {
+    *(f"TR{k}_{s}" for k in range(2, 6) for s in "rl"),
+    *(
+        f"{m}_{s}"
+        for m in ("TRIlong", "TRIlat", "TRImed", "ANC", "SUP", "BIClong", "BICshort", "BRD")
+        for s in "rl"
+    ),
+}
+#: wrap-contact muscle-poses the seeded poses must reach for the comparison to mean something
+MIN_WRAPPED = 100
+
+
+def _poses(model: Model) -> list[dict[str, float]]:
+    """Seeded uniform poses within every independent coordinate's range."""
+    rng = np.random.default_rng(POSE_SEED)
+    return [
+        {
+            c: float(rng.uniform(*model.coordinates[c].range_si))
+            for c in model.independent_coordinates
+        }
+        for _ in range(N_POSES)
+    ]
+
+
+@pytest.mark.parametrize("name", ("adult_male", "adult_female"))
+def test_base_models_carry_the_24_wrapping_muscles(name):
+    model = Model.shipped(name)
+    wrapping = {m.name for m in model.sidecar.muscles if m.wraps}
+    assert wrapping == WRAPPING, f"{name}: wrapping muscles {sorted(wrapping ^ WRAPPING)} differ"
+
+
+@requires_opensim
+@pytest.mark.opensim
+@pytest.mark.parametrize("name", ("adult_male", "adult_female"))
+def test_base_wrapping_muscles_match_opensim(name):
+    from pedspine.osim.peer import OpenSimPeer
+
+    model = Model.shipped(name)
+    peer = OpenSimPeer(REPO / "urdf" / "base" / name / f"{name}.osim")
+    geometry = MuscleGeometry(model)
+    index = {m.name: i for i, m in enumerate(model.sidecar.muscles)}
+    theirs = peer.model.getMuscles()
+    failures, wrapped, worst_l, worst_r = [], 0, 0.0, 0.0
+    for k, pose in enumerate(_poses(model)):
+        q = model.configuration(pose)
+        state = geometry.at(Frame(model, q))
+        arms = state.moment_arms.toarray()
+        peer.set_pose(model.coordinate_values(q))
+        wrapped += sum(
+            any(w is not None for w in p.wraps)
+            for i, p in state.wrapped_paths.items()
+            if model.sidecar.muscles[i].name in WRAPPING
+        )
+        for name_m in sorted(WRAPPING):
+            i, om = index[name_m], theirs.get(name_m)
+            dl = abs(float(state.lengths_m[i]) - om.getLength(peer.state))
+            worst_l = max(worst_l, dl)
+            if dl > LENGTH_TOL_M:
+                failures.append(f"pose {k} {name_m}: length off by {dl:.3g} m")
+            for j, c in enumerate(model.independent_coordinates):
+                r = om.computeMomentArm(peer.state, peer.coordinates[c])
+                worst_r = max(worst_r, abs(r - arms[i, j]))
+                if abs(r - arms[i, j]) > ARM_TOL_M:
+                    failures.append(f"pose {k} {name_m} {c}: {arms[i, j]:.6g} vs OpenSim {r:.6g}")
+    print(f"{name}: worst length {worst_l:.3g} m, moment arm {worst_r:.3g} m, wrapped {wrapped}")
+    assert wrapped >= MIN_WRAPPED, f"{name}: only {wrapped} wrapped muscle-poses"
+    assert not failures, f"{name}: {len(failures)} differences: " + "; ".join(failures[:5])
