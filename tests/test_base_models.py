@@ -307,7 +307,7 @@ def test_muscles_come_from_the_source_the_rules_name(name):
             assert m.name in gait, f"{name}: leg muscle {m.name} is not Gait2354's"
         else:
             assert m.name in trunk, f"{name}: trunk muscle {m.name} is not the trunk model's"
-        assert not m.uses_wrapping, f"{name}: {m.name} needs wrapping"
+        assert m.uses_wrapping == bool(m.wraps), f"{name}: {m.name} needs a wrap it lacks"
 
 
 def test_psoas_fibres_keep_their_length_at_neutral():
@@ -331,29 +331,65 @@ def test_psoas_fibres_keep_their_length_at_neutral():
         assert fb[k] == pytest.approx(ft[k], abs=1e-9), k
 
 
+def _source_wraps(muscle: ET.Element) -> list[tuple[str, tuple[int, int]]]:
+    """(wrap object, range) of each PathWrap of a source muscle, in PathWrapSet order."""
+    wraps = muscle.find(".//PathWrapSet/objects")
+    out = []
+    for w in [] if wraps is None else wraps:
+        obj = (w.findtext("wrap_object") or "").strip()
+        lo, hi = (int(v) for v in (w.findtext("range") or "-1 -1").split())
+        out.append((obj, (lo, hi)))
+    return out
+
+
+def _source_wrap_bodies(name: str) -> dict[str, str]:
+    """Wrap object -> the body it is on, from a source .osim."""
+    root = ET.parse(source_model(name)).getroot()
+    out = {}
+    for body in root.iter("Body"):
+        for w in body.findall("./WrapObjectSet/objects/*"):
+            out[w.get("name")] = body.get("name")
+    return out
+
+
 @pytest.mark.parametrize("name", BASE_MODELS)
-def test_every_wrapping_muscle_is_accounted_for(name):
-    """Each muscle of the trunk model that wraps is removed with a reason in the build report
-    (a Gait2354 muscle of the same name may replace a leg one); the base model has no muscle
-    that needs wrapping, and the coordinates left unactuated are listed."""
+def test_every_wrapping_muscle_is_kept_with_its_wraps(name):
+    """Each muscle of the trunk model that wraps is kept with the source's PathWrapSet (same
+    wrap objects, order and ranges, read from the .osim) unless it is a leg muscle, removed with
+    the trunk model's legs; the wrap objects are exactly those the kept muscles use, on the
+    bodies the source puts them on (none on a replaced leg body); no spinal coordinate and no
+    elbow is left to reserves (the triceps and the elbow flexors actuate it both ways)."""
     rep = report(name)
-    removed = {
-        c["name"]: c["reason"]
-        for c in rep["changes"]
-        if c["kind"] == "muscle" and c["action"] == "removed"
-    }
+    removed: dict[str, str] = {}
+    for c in rep["changes"]:
+        if c["kind"] == "muscle" and c["action"] == "removed":
+            removed[c["name"]] = removed.get(c["name"], "") + c["reason"] + "; "
+    model = Model.shipped(name)
+    kept = {m.name: m for m in model.sidecar.muscles}
+    n_wrapping = 0
     for mname, el in _source_muscles("cyclistFullBodyMuscle").items():
-        wraps = el.find(".//PathWrapSet/objects")
-        if wraps is not None and len(wraps):
-            assert mname in removed, f"{name}: wrapping muscle {mname} vanished silently"
-    assert not any(m.uses_wrapping for m in Model.shipped(name).sidecar.muscles), name
+        source = _source_wraps(el)
+        if not source:
+            continue
+        if any(LEG_BODY.match(b) for b in _osim_bodies(el)):
+            assert "leg muscle" in removed.get(mname, ""), f"{name}: {mname} vanished silently"
+            continue
+        n_wrapping += 1
+        assert mname in kept, f"{name}: wrapping muscle {mname} was not kept"
+        ours = [(w.surface, w.range) for w in kept[mname].wraps]
+        assert ours == source, f"{name}: {mname} wraps {ours}, source {source}"
+    assert n_wrapping == 24, f"{name}: {n_wrapping} wrapping trunk-model muscles kept"
+    used = {w.surface for m in model.sidecar.muscles for w in m.wraps}
+    surfaces = {s.name: s for s in model.sidecar.wrap_surfaces}
+    assert set(surfaces) == used, f"{name}: wrap surfaces {sorted(set(surfaces) ^ used)}"
+    where = _source_wrap_bodies("cyclistFullBodyMuscle")
+    for s in surfaces.values():
+        assert s.link == where[s.name], f"{name}: {s.name} on {s.link}, source {where[s.name]}"
+        assert not LEG_BODY.match(s.link), f"{name}: {s.name} on a replaced leg body"
     listed = {r["coordinate"] for r in rep["reserve_actuated_coordinates"]}
-    assert {"pro_sup_r", "pro_sup_l", "elbow_flex_r", "elbow_flex_l"} <= listed
+    assert not listed & {"elbow_flex_r", "elbow_flex_l"}, f"{name}: {sorted(listed)}"
     spine = [c for c in listed if c.endswith(("_FE", "_LB", "_AR"))]
     assert not spine, f"{name}: spine coordinates left to reserves: {spine}"
-    for r in rep["reserve_actuated_coordinates"]:
-        if r["coordinate"].startswith("pro_sup"):
-            assert "SUP_" in r["reason"], r  # the supinator was removed for wrapping
 
 
 @pytest.mark.parametrize("name", BASE_MODELS)

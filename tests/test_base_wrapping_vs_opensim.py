@@ -89,3 +89,41 @@ def test_base_wrapping_muscles_match_opensim(name):
     print(f"{name}: worst length {worst_l:.3g} m, moment arm {worst_r:.3g} m, wrapped {wrapped}")
     assert wrapped >= MIN_WRAPPED, f"{name}: only {wrapped} wrapped muscle-poses"
     assert not failures, f"{name}: {len(failures)} differences: " + "; ".join(failures[:5])
+
+
+#: written numbers have 12 significant digits (pedspine.number_text)
+RATIO_REL_TOL = 1e-9
+#: the straight-line ratio must differ by more than this for some muscle (else the test below
+#: could not tell wrapped from straight lengths)
+DISTINCT_RATIO = 1e-3
+
+
+@pytest.mark.parametrize("sex, age", (("male", 10), ("female", 16)))
+def test_pediatric_fibre_lengths_scale_with_wrapped_lengths(sex, age):
+    """A wrapping muscle's optimal fibre and tendon slack lengths in a pediatric model are the
+    base model's times the ratio of its wrapped path lengths at the neutral pose (as OpenSim's
+    ScaleTool scales them with the path length it computes, wrapping included), not of the
+    straight lines through its points."""
+    base = Model.shipped(f"adult_{sex}")
+    child = Model.shipped(f"{sex}_{age:02d}")
+
+    def lengths(model: Model, wrapping: bool) -> dict[str, float]:
+        state = MuscleGeometry(model, wrapping=wrapping).at(model.pose(), with_moment_arms=False)
+        return {
+            m.name: float(v) for m, v in zip(model.sidecar.muscles, state.lengths_m, strict=True)
+        }
+
+    wb, wc = lengths(base, True), lengths(child, True)
+    wrapped = {n: wc[n] / wb[n] for n in WRAPPING}
+    sb, sc = lengths(base, False), lengths(child, False)
+    straight = {n: sc[n] / sb[n] for n in WRAPPING}
+    ours = {m.name: m for m in child.sidecar.muscles}
+    theirs = {m.name: m for m in base.sidecar.muscles}
+    for n in sorted(WRAPPING):
+        for what in ("optimal_fiber_length_m", "tendon_slack_length_m"):
+            got = getattr(ours[n], what) / getattr(theirs[n], what)
+            assert got == pytest.approx(wrapped[n], rel=RATIO_REL_TOL), (
+                f"{child.name} {n}: {what} x {got:.9f}, wrapped path ratio {wrapped[n]:.9f}, "
+                f"straight {straight[n]:.9f}"
+            )
+    assert max(abs(wrapped[n] - straight[n]) for n in WRAPPING) > DISTINCT_RATIO

@@ -6,9 +6,11 @@ whether static optimisation solves (their reserves are bounded to zero on every 
 muscle crosses, docs/tasks.md).
 
 Known limitation, tested apart: with the arms held forward (Schultz 7-10, Table A8: shoulder
-elevation 0 deg at an elevation plane of 80 or 110 deg) the shoulder and elbow coordinates of
-most models need their reserves, on no trunk coordinate; the arm muscles that wrap (biceps,
-triceps, ...) are not in the models yet (docs/base_models.md, issue 19)."""
+elevation 0 deg at an elevation plane of 80 or 110 deg) the shoulder and left-elbow coordinates
+of most models need their reserves, on no trunk coordinate. The wrapping arm muscles (biceps,
+triceps, brachioradialis, ...) are in the models now and hold the right elbow; what is left
+(1.3-5.4 N·m on shoulder_elv, shoulder_rot, elv_angle, elbow_flex_l, and pro_sup_l in male_18's
+Schultz 9-10) is measured in docs/fidelity.md ("Every model holds every task at 0 N")."""
 
 from __future__ import annotations
 
@@ -68,12 +70,19 @@ def test_every_task_holds_at_0_N(sex, age):
     assert failures == {}, f"{model.name} at 0 N: {failures}"
 
 
-@pytest.mark.xfail(
-    reason="arms held forward: the shoulder and elbow reserves of most models exceed check()'s "
-    "threshold; the wrapping arm muscles are missing (docs/base_models.md, issue 19)",
+#: with the wrapping arm muscles in, male_06 holds the arms forward; the others still need
+#: shoulder and left-elbow reserves (docs/fidelity.md)
+ARMS_FORWARD_SHORT = pytest.mark.xfail(
+    reason="arms held forward: the shoulder and left-elbow reserves exceed check()'s threshold "
+    "with the wrapping arm muscles in (1.3-5.4 N·m; docs/fidelity.md)",
     strict=False,
 )
-@pytest.mark.parametrize("sex, age", FAST)
+ARMS_FORWARD_MODELS = [
+    c if c == ("male", 6) else pytest.param(*c, marks=ARMS_FORWARD_SHORT) for c in FAST
+]
+
+
+@pytest.mark.parametrize("sex, age", ARMS_FORWARD_MODELS)
 def test_arms_held_forward_by_their_own_muscles(sex, age):
     model = load_model(sex, age)
     base = StaticOptimization(model)

@@ -25,7 +25,14 @@ CHOICES = (
     "from the proximal end; girls keep the base model's (the paper has no data).",
     "Alignment: the sacral endplate is defined by two markers at the sacral slope (no bone "
     "geometry); legs, arms and head keep their ground orientation in the neutral pose.",
-    "Muscle fibre and tendon slack lengths follow the path length ratio at the neutral pose; "
+    "Wrapping: the muscles that wrap in the base model (the arms' triceps, anconeus, supinator, "
+    "biceps and brachioradialis; transversus TR2-TR5) keep their wrap surfaces, which scale with "
+    "their bodies as OpenSim's ScaleTool scales them (`pedspine.osim.scale`); their lengths, "
+    "moment "
+    "arms and forces are the wrapped paths' as OpenSim 4.6 computes them (docs/wrapping.md). The "
+    "arm muscles take Table A5's Overall factor, the transversus RA,IO,EO's (tables/SOURCES.md).",
+    "Muscle fibre and tendon slack lengths follow the path length ratio at the neutral pose "
+    "(wrapped lengths for the wrapping muscles); "
     "maximum forces follow Table A5 (`pedspine.models.strength`): areas per side at 100 N/cm², "
     "ES, MF and PM counted where their muscle fibres cross a level's mid-vertebra plane, QL where "
     "its path does; all four meet Table A5 at L3-L5 exactly, every other group takes its factor.",
@@ -91,7 +98,18 @@ def _muscles(model: Model) -> list[str]:
         count[group] += 1
         force[group] += m.max_isometric_force_N
     rows = [(g, count[g], f"{force[g]:.0f}") for g in sorted(count)]
-    return _table(("group", "fascicles", "sum of maximum forces (N)"), rows)
+    table = _table(("group", "fascicles", "sum of maximum forces (N)"), rows)
+    wrapping = sorted(m.name for m in model.sidecar.muscles if m.wraps)
+    surfaces = Counter(s.kind for s in model.sidecar.wrap_surfaces)
+    kinds = ", ".join(f"{n} {k}{'s' if n > 1 else ''}" for k, n in sorted(surfaces.items()))
+    note = (
+        f"{len(wrapping)} muscles wrap, over {sum(surfaces.values())} wrap surfaces ({kinds}): "
+        + ", ".join(wrapping)
+        + "."
+        if wrapping
+        else "No muscle wraps."
+    )
+    return [*table, "", note]
 
 
 def model_card(model: Model, urdf_text: str, recipe: Recipe) -> str:

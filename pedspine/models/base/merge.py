@@ -234,8 +234,14 @@ def merge_trunk_and_legs(
         if w.name in used and w.body not in out.bodies:
             raise ModelMismatchError(f"wrap object {w.name!r} of a kept muscle is on {w.body!r}")
         if w.name not in used:
-            why = "on a replaced leg body" if is_leg_body(w.body) else "no kept muscle wraps on it"
-            changes.append(Change("wrap_object", w.name, "removed", f"{why} ({w.body})"))
+            users = sorted(m.name for m in trunk.muscles if w.name in m.wrap_objects)
+            why = (
+                f"on the replaced leg body {w.body}"
+                if is_leg_body(w.body)
+                else f"on {w.body}, used by no kept muscle"
+            )
+            by = f"; wrapped over by {', '.join(users)}" if users else "; no muscle wraps on it"
+            changes.append(Change("wrap_object", w.name, "removed", why + by))
     out.wrap_objects = [w for w in out.wrap_objects if w.name in used]
     out.unsupported_wrap_objects = [u for u in out.unsupported_wrap_objects if u[1] in used]
 

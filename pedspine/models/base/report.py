@@ -17,8 +17,11 @@ from .measure import Standing, landmark_point
 from .merge import Change
 from .subject import LEG_SEGMENTS, Subject
 
-#: |moment arm| (m or m/m) above which a muscle counts as actuating a coordinate
-ACTUATING_MOMENT_ARM = 1e-6
+#: |moment arm| (m or m/m) above which a muscle counts as actuating a coordinate: 0.1 mm, at
+#: which a 1000 N muscle gives 0.1 N·m. With the wrapping arm muscles the biceps' moment arms
+#: about the left forearm rotation are a few micrometres of either sign at the neutral pose
+#: (2.6e-6 m male, -8.7e-6 m female): they cannot turn the forearm, which has no pronator
+ACTUATING_MOMENT_ARM = 1e-4
 GROUND_COORDINATES = (
     "pelvis_tilt",
     "pelvis_list",
