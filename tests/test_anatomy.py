@@ -51,7 +51,7 @@ SEGMENT_ROWS = table("segments")
 def test_every_fascicle_once_in_the_taxonomy(model):
     muscles = [m["name"] for m in sidecar(model)["muscles"]]
     rows = [r["muscle"] for r in TAXONOMY]
-    assert len(muscles) == 462
+    assert len(muscles) == 486  # 24 of them wrap (docs/base_models.md)
     assert sorted(rows) == sorted(muscles)  # each once, nothing else
     side = {m["name"]: m["side"] for m in sidecar(model)["muscles"]}
     assert {r["muscle"]: r["side"] for r in TAXONOMY} == side

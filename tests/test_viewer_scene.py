@@ -76,7 +76,9 @@ def test_muscle_polylines_follow_the_path_points(male):
     data = male.pin_model.createData()
     pin.framesForwardKinematics(male.pin_model, data, q)
     values = male.coordinate_values(q)
-    for m in male.sidecar.muscles:
+    straight = [m for m in male.sidecar.muscles if not m.wraps]
+    assert len(straight) == len(male.sidecar.muscles) - 24
+    for m in straight:  # the 24 wrapping muscles are drawn wrapped: tests/test_viewer_wraps.py
         expected = path_points_in_ground(male, data, m, values)
         obj = scene.object(f"muscles/{m.name}")
         np.testing.assert_allclose(obj.points_m, expected, atol=1e-12)
