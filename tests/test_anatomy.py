@@ -178,9 +178,9 @@ def test_left_right_counts_equal_and_group_sizes():
         "EO": 8,
         "LD": 14,
         "Trap": 14,
-        "other_trunk": 11,  # transversus TR1 + serratus anterior 10
+        "other_trunk": 15,  # transversus TR1-TR5 + serratus anterior 10
         "neck": 26,
-        "upper_limb": 13,
+        "upper_limb": 21,  # 13 + the 8 wrapping arm muscles (TRI x3, ANC, SUP, BIC x2, BRD)
         "lower_limb": 23,
     }
 
