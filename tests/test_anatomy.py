@@ -51,7 +51,7 @@ SEGMENT_ROWS = table("segments")
 def test_every_fascicle_once_in_the_taxonomy(model):
     muscles = [m["name"] for m in sidecar(model)["muscles"]]
     rows = [r["muscle"] for r in TAXONOMY]
-    assert len(muscles) == 462
+    assert len(muscles) == 486  # 24 of them wrap (docs/base_models.md)
     assert sorted(rows) == sorted(muscles)  # each once, nothing else
     side = {m["name"]: m["side"] for m in sidecar(model)["muscles"]}
     assert {r["muscle"]: r["side"] for r in TAXONOMY} == side
@@ -178,9 +178,9 @@ def test_left_right_counts_equal_and_group_sizes():
         "EO": 8,
         "LD": 14,
         "Trap": 14,
-        "other_trunk": 11,  # transversus TR1 + serratus anterior 10
+        "other_trunk": 15,  # transversus TR1-TR5 + serratus anterior 10
         "neck": 26,
-        "upper_limb": 13,
+        "upper_limb": 21,  # 13 + the 8 wrapping arm muscles (TRI x3, ANC, SUP, BIC x2, BRD)
         "lower_limb": 23,
     }
 

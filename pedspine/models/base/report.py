@@ -17,8 +17,11 @@ from .measure import Standing, landmark_point
 from .merge import Change
 from .subject import LEG_SEGMENTS, Subject
 
-#: |moment arm| (m or m/m) above which a muscle counts as actuating a coordinate
-ACTUATING_MOMENT_ARM = 1e-6
+#: |moment arm| (m or m/m) above which a muscle counts as actuating a coordinate: 0.1 mm, at
+#: which a 1000 N muscle gives 0.1 N·m. With the wrapping arm muscles the biceps' moment arms
+#: about the left forearm rotation are a few micrometres of either sign at the neutral pose
+#: (2.6e-6 m male, -8.7e-6 m female): they cannot turn the forearm, which has no pronator
+ACTUATING_MOMENT_ARM = 1e-4
 GROUND_COORDINATES = (
     "pelvis_tilt",
     "pelvis_list",
@@ -29,29 +32,11 @@ GROUND_COORDINATES = (
 )
 
 
-def _subtrees(model: Model) -> dict[str, set[str]]:
-    """Joint name -> the bodies its child carries (the child and everything below it)."""
-    children: dict[str, list[str]] = {}
-    for j in model.sidecar.joints:
-        children.setdefault(j.parent, []).append(j.child)
-
-    def below(body: str) -> set[str]:
-        out = {body}
-        for c in children.get(body, ()):
-            out |= below(c)
-        return out
-
-    return {j.name: below(j.child) for j in model.sidecar.joints}
-
-
-def reserve_actuated(model: Model, changes) -> list[dict[str, str]]:
+def reserve_actuated(model: Model) -> list[dict[str, str]]:
     """Independent coordinates the muscles cannot actuate both ways (at the neutral pose), with
-    the reason: no muscle crosses them, or every muscle that does pulls the same way; and the
-    muscles removed for wrapping that crossed them (those whose path attached to bodies on
-    both sides of the coordinate's joint)."""
+    the reason: no muscle crosses them, or every muscle that does pulls the same way."""
     arms = MuscleGeometry(model).at(model.pose()).moment_arms.tocsc()
     muscles = [m.name for m in model.sidecar.muscles]
-    subtree = _subtrees(model)
     out = []
     for k, c in enumerate(model.independent_coordinates):
         col = arms[:, k].toarray().ravel()
@@ -66,15 +51,6 @@ def reserve_actuated(model: Model, changes) -> list[dict[str, str]]:
         else:
             one_way = pos if len(pos) else neg
             reason = "its muscles all pull one way (" + ", ".join(muscles[i] for i in one_way) + ")"
-        below = subtree[model.coordinates[c].joint]
-        removed = [
-            ch.name
-            for ch in changes
-            if ch.wrapping_bodies
-            and 0 < len(below & set(ch.wrapping_bodies)) < len(ch.wrapping_bodies)
-        ]
-        if removed:
-            reason += "; muscles removed because they need wrapping: " + ", ".join(removed)
         out.append({"coordinate": c, "reason": reason})
     return out
 
@@ -163,7 +139,7 @@ def build_report(
         },
         "segments": segment_table(model, {n: b.mass_kg for n, b in bodies.items()}),
         "body_masses_kg": {n: b.mass_kg for n, b in bodies.items()},
-        "reserve_actuated_coordinates": reserve_actuated(model, changes),
+        "reserve_actuated_coordinates": reserve_actuated(model),
         "approximations": conv["approximated_joints"],
         "changes": [c.to_dict() for c in changes],
     }
