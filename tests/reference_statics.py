@@ -1,6 +1,9 @@
 """Reference implementations the frame-state path is checked against: written the slow,
 direct way, per muscle and per point, on Pinocchio's own frame Jacobians and RNEA with every
-muscle point force as an external force (the method pedspine used before the frame state)."""
+muscle point force as an external force (the method pedspine used before the frame state).
+A muscle with wraps applies its forces where the single-muscle wrapping code puts them
+(``muscle_wrapped_path``, ``point_forces_per_tension``: the tangent points on the surfaces'
+bodies included)."""
 
 from __future__ import annotations
 
@@ -8,7 +11,10 @@ import numpy as np
 import pinocchio as pin
 from conftest import pin_data
 
+from pedspine.frame import Frame
 from pedspine.muscles.paths import is_active, path_points_in_ground
+from pedspine.muscles.wrapping import point_forces_per_tension
+from pedspine.muscles.wrapping.muscle import muscle_wrapped_path
 
 
 def muscle_point_forces(model, q, tensions_N):
@@ -17,9 +23,16 @@ def muscle_point_forces(model, q, tensions_N):
     data = pin_data(model.pin_model)
     pin.framesForwardKinematics(model.pin_model, data, q)
     values = model.coordinate_values(q)
+    frame = None
     out = []
     for m, tension in zip(model.sidecar.muscles, tensions_N, strict=True):
         if tension == 0:
+            continue
+        if m.wraps:
+            frame = frame or Frame(model, q)
+            path = muscle_wrapped_path(frame, m)
+            forces = tension * point_forces_per_tension(path)
+            out += list(zip(path.bodies, path.points_m, forces, strict=True))
             continue
         links = [p.link for p in m.path if is_active(p, values)]
         pts = path_points_in_ground(model, data, m, values)

@@ -1,7 +1,10 @@
 """Moment arms r = -dL/dq: finite differences, the skeleton's sparsity, and OpenSim.
 
 Finite differences difference path lengths only (no Jacobians); those lengths are checked at
-every pose against the simple per-muscle implementation of ``pedspine.muscles.paths``.
+every pose against the simple per-muscle implementation of ``pedspine.muscles.paths``. Muscles
+with wraps (the cyclist's 66) are left out here: OpenSim's moment arm, which pedspine follows, is
+not the derivative of its length where its tangent points are approximate (docs/wrapping.md);
+tests/test_wrapped_geometry.py checks them against OpenSim and the single-muscle wrapping code.
 """
 
 from __future__ import annotations
@@ -59,6 +62,7 @@ def test_moment_arms_match_finite_differences(name, synthetic_model):
     model = load(name, synthetic_model)
     geometry = MuscleGeometry(model)
     names = [m.name for m in model.sidecar.muscles]
+    straight = np.array([not m.wraps for m in model.sidecar.muscles])
     rng = np.random.default_rng(11)
     # one Pinocchio Data for every frame, as the solvers keep theirs (a new Data costs about
     # 50 ms on the cyclist model with Pinocchio 4.1; each Frame recomputes all it reads)
@@ -72,9 +76,10 @@ def test_moment_arms_match_finite_differences(name, synthetic_model):
         values = random_values(model, rng)
         state = geometry.at(model.configuration(values))
         lengths = path_lengths_m(model, model.configuration(values))
-        assert np.allclose(state.lengths_m, [lengths[n] for n in names], rtol=1e-12, atol=1e-12), (
-            f"{name} pose {k}: batched and per-muscle lengths differ"
-        )
+        per_muscle = np.array([lengths[n] for n in names])
+        assert np.allclose(
+            state.lengths_m[straight], per_muscle[straight], rtol=1e-12, atol=1e-12
+        ), f"{name} pose {k}: batched and per-muscle lengths differ"
         arms = state.moment_arms.toarray()
         for j, c in enumerate(geometry.coordinates):
             plus, minus = dict(values), dict(values)
@@ -82,7 +87,7 @@ def test_moment_arms_match_finite_differences(name, synthetic_model):
             minus[c] -= FD_STEP
             # batched lengths (checked against the per-muscle ones above), not its Jacobians
             fd = -(lengths_m(plus) - lengths_m(minus)) / (2 * FD_STEP)
-            err = np.abs(fd - arms[:, j])
+            err = np.where(straight, np.abs(fd - arms[:, j]), 0.0)
             worst = int(np.argmax(err))
             assert err[worst] < MOMENT_ARM_TOL_M, (
                 f"{name} pose {k}: moment arm of {names[worst]} about {c}: {arms[worst, j]:.9f} "

@@ -30,6 +30,8 @@ from ..frame import Frame
 from ..model import Model
 from ..sparse_pattern import pattern_template, with_data
 from ..spatial import wrenches
+from .wrapped_geometry import wrapped_forces, wrapping_muscles
+from .wrapping.path import WrappedPath
 
 
 @dataclass(frozen=True)
@@ -46,7 +48,12 @@ class MuscleGeometryState:
             per newton of its muscle's tension (zero for inactive points).
         pair_wrench_per_tension: (n_pairs, 6) ``[force_N, moment_Nm]`` (ground axes, moment
             about the ground origin) the path points of each (muscle, body) pair apply to
-            the body per newton of tension (pairs: :attr:`MuscleGeometry.pair_muscle_index`).
+            the body per newton of tension (pairs: :attr:`MuscleGeometry.pair_muscle_index`;
+            a wrapping muscle's include its wrap surfaces' bodies, which receive the pulls at
+            the tangent points).
+        wrapped_paths: the wrapped path of every muscle with wraps, by muscle index (its
+            tangent points, arcs and the forces they receive: :mod:`.wrapped_geometry`); such a
+            muscle's ``point_force_per_tension`` rows hold its path points' share only.
     """
 
     lengths_m: np.ndarray
@@ -55,6 +62,7 @@ class MuscleGeometryState:
     active: np.ndarray
     point_force_per_tension: np.ndarray
     pair_wrench_per_tension: np.ndarray | None = None
+    wrapped_paths: dict[int, WrappedPath] | None = None
 
 
 @dataclass(frozen=True)
@@ -107,6 +115,7 @@ class MuscleGeometry:
         self.n_coordinates = len(self.coordinates)
         self._col = {c: i for i, c in enumerate(self.coordinates)}
         self._paths = _path_layout(model)
+        self._wrapping = wrapping_muscles(model, self._paths.muscle_of)
         # the coordinate column each extended Jacobian column drives
         fold = layout.column_to_coordinate
         self._ext_col = np.argmax(fold != 0, axis=1)
@@ -121,8 +130,18 @@ class MuscleGeometry:
         """(muscle, body) pairs: one spatial force each."""
         paths = self._paths
         keys = list(zip(paths.muscle_of.tolist(), paths.body_of.tolist(), strict=True))
-        self._pairs = sorted(set(keys))
+        surfaces = [(w.muscle, b) for w in self._wrapping for b in w.surface_bodies.tolist()]
+        self._pairs = sorted(set(keys) | set(surfaces))
         index = {p: i for i, p in enumerate(self._pairs)}
+        # per wrapping muscle: the pair row of each body (-1: not one of its bodies)
+        n_bodies = len(self.model.kinematic_layout.body_index)
+        self._wrap_pair_rows = []
+        for w in self._wrapping:
+            rows = np.full(n_bodies, -1, dtype=int)
+            for (m, b), i in index.items():
+                if m == w.muscle:
+                    rows[b] = i
+            self._wrap_pair_rows.append(rows)
         n_points = len(keys)
         self._point_to_pair = sp.csr_matrix(
             (np.ones(n_points), ([index[k] for k in keys], np.arange(n_points))),
@@ -145,9 +164,11 @@ class MuscleGeometry:
         moving = self._coordinates_moving()
         # the points are in muscle order: muscle mi's are paths.body_of[start[mi]:start[mi + 1]]
         start = np.searchsorted(paths.muscle_of, np.arange(self.n_muscles + 1))
+        surface_bodies = {w.muscle: w.surface_bodies for w in self._wrapping}
         rows, cols = [], []
         for mi, m in enumerate(self.model.sidecar.muscles):
-            bodies = moving[paths.body_of[start[mi] : start[mi + 1]]]
+            on = paths.body_of[start[mi] : start[mi + 1]]
+            bodies = moving[np.concatenate([on, surface_bodies.get(mi, on[:0])])]
             crossed = set(np.flatnonzero(bodies.any(axis=0) & ~bodies.all(axis=0)).tolist())
             for p in m.path:
                 if p.kind == "moving":
@@ -287,11 +308,29 @@ class MuscleGeometry:
         lengths, c = self._segments(points, active)
         # spatial force of each (muscle, body) pair about the ground origin (-: on the body)
         w = self._point_to_pair @ wrenches(points, c)
+        wrapped = (
+            self._apply_wraps(frame, points, active, lengths, c, w) if self._wrapping else None
+        )
         if with_moment_arms:
             arms = self._moment_arms(frame, w, c, active, dloc)
         else:
             arms = sp.csr_matrix((self.n_muscles, self.n_coordinates))
-        return MuscleGeometryState(lengths, arms, points, active, -c, -w)
+        return MuscleGeometryState(lengths, arms, points, active, -c, -w, wrapped)
+
+    def _apply_wraps(self, frame: Frame, points, active, lengths, c, w) -> dict[int, WrappedPath]:
+        """Replace the wrapping muscles' straight-line lengths, point terms ``c`` and pair
+        spatial forces ``w`` (in place) by their wrapped paths' (:mod:`.wrapped_geometry`)."""
+        body_of = self._paths.body_of
+        out = {}
+        for wm, rows in zip(self._wrapping, self._wrap_pair_rows, strict=True):
+            s = wm.points
+            f = wrapped_forces(frame, wm, points[s], active[s], body_of[s])
+            lengths[wm.muscle] = f.path.length_m
+            c[s] = -f.path_point_forces
+            w[rows[rows >= 0]] = 0.0
+            w[rows[f.bodies]] = -f.body_wrenches
+            out[wm.muscle] = f.path
+        return out
 
     def _segments(self, points: np.ndarray, active: np.ndarray):
         """Path lengths and ``c = u_in - u_out`` at every point (zero when inactive), from

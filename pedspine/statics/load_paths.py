@@ -46,7 +46,7 @@ from ..muscles.geometry import MuscleGeometry
 from ..spatial import wrenches
 from .inverse_dynamics import generalized_forces, joint_forces_of_loads
 from .result import StaticOptimizationResult
-from .spinal_loads import SpinalColumn
+from .spinal_loads import SpinalColumn, crossing_muscles
 
 KINDS = ("gravity", "muscle", "support", "load", "inertia")
 #: ``source`` of a muscle that is not in ``tables/muscle_taxonomy.csv`` (its name is the detail)
@@ -237,14 +237,8 @@ def _muscle_parts(model, geometry, frame, column, forces_N, kinds):
     carried = column.carried
     pair_muscle = geometry.pair_muscle_index
     pair_body = geometry.pair_body_index
-    n = geometry.n_muscles
-    # crossing[l, m]: muscle m has path points above and below level l
-    above_points = carried[:, geometry.point_body_index]
-    on_muscle = np.bincount(geometry.point_muscle_index, minlength=n)
-    above_count = np.array(
-        [np.bincount(geometry.point_muscle_index, row, minlength=n) for row in above_points]
-    ).reshape(len(carried), n)
-    crossing = (above_count > 0) & (above_count < on_muscle)
+    # crossing[l, m]: muscle m has bodies (path points' or wrap surfaces') above and below l
+    crossing = crossing_muscles(carried, geometry)
     pull = state.pair_wrench_per_tension * np.asarray(forces_N, dtype=float)[pair_muscle, None]
     labels = _muscle_labels(model)
     keys: dict[tuple[str, str, str], list[int]] = {}

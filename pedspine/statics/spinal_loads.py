@@ -153,7 +153,7 @@ class SpinalColumn:
             for b, joint in enumerate(layout.body_joint):
                 above[i, b] = last in pm.supports[int(joint)]
         self._above_body = above
-        self._set_crossing_points(above[:, geometry.point_body_index], geometry)
+        self._set_crossing_pairs(geometry)
 
     @property
     def carried(self) -> np.ndarray:
@@ -180,18 +180,13 @@ class SpinalColumn:
         m_disc = np.einsum("lji,l...j->l...i", rot, about)
         return f_disc, m_disc
 
-    def _set_crossing_points(self, above_point: np.ndarray, geometry: MuscleGeometry) -> None:
-        """The (muscle, body) pairs of path points of muscles that cross some level (points on
-        both sides of it): a muscle wholly above or below a level applies a zero net wrench
-        to the part above, so only these pairs enter :meth:`loads`."""
-        muscle = geometry.point_muscle_index
-        n = geometry.n_muscles
-        on_muscle = np.bincount(muscle, minlength=n)
-        above_count = np.array(
-            [np.bincount(muscle, row, minlength=n) for row in above_point]
-        ).reshape(len(above_point), n)  # no levels: (0, n)
-        crossing = ((above_count > 0) & (above_count < on_muscle)).any(axis=0)
+    def _set_crossing_pairs(self, geometry: MuscleGeometry) -> None:
+        """The (muscle, body) pairs of muscles that cross some level (pairs on both sides of
+        it; a wrapping muscle's pairs include its wrap surfaces' bodies): a muscle wholly above
+        or below a level applies a zero net wrench to the part above, so only these pairs
+        enter :meth:`loads`."""
         pair_muscle = geometry.pair_muscle_index
+        crossing = crossing_muscles(self._above_body, geometry).any(axis=0)
         self._pairs = np.flatnonzero(crossing[pair_muscle])
         self._above_pair = self._above_body[:, geometry.pair_body_index[self._pairs]]
         self._pair_muscle = pair_muscle[self._pairs]
@@ -229,6 +224,18 @@ class SpinalColumn:
             for row, f, m in zip(self._rows, f_disc.tolist(), m_disc.tolist(), strict=True)
         )
         return SpinalLoads(levels, np.asarray(residual_forces, dtype=float))
+
+
+def crossing_muscles(carried: np.ndarray, geometry: MuscleGeometry) -> np.ndarray:
+    """(n_levels, n_muscles) bool: the muscle has (muscle, body) pairs both carried and not
+    carried by the level (``carried``: :attr:`SpinalColumn.carried`)."""
+    pair_muscle = geometry.pair_muscle_index
+    n = geometry.n_muscles
+    above = carried[:, geometry.pair_body_index]
+    on_muscle = np.bincount(pair_muscle, minlength=n)
+    above_count = np.array([np.bincount(pair_muscle, row, minlength=n) for row in above])
+    above_count = above_count.reshape(len(carried), n)  # no levels: (0, n)
+    return (above_count > 0) & (above_count < on_muscle)
 
 
 def intervertebral_loads(

@@ -1,0 +1,106 @@
+"""The wrapping muscles of a batched :class:`~pedspine.muscles.geometry.MuscleGeometry`.
+
+A muscle with wraps in the sidecar gets its path from :func:`~pedspine.muscles.wrapping.
+wrapped_path` (OpenSim 4.6's ``GeometryPath``), once per muscle and frame, on the path points
+the batched geometry has already placed in ground. Its length is the wrapped path's; its point
+forces per newton of tension are OpenSim's (:func:`~pedspine.muscles.wrapping.
+point_forces_per_tension`: along each straight segment between points of different bodies,
+nothing along an arc); the two tangent points of a wrap are fixed to the surface's body, so the
+surface's body receives the pulls of the two straight segments that leave the surface. Grouped
+per (muscle, body) pair -- the surfaces' bodies are pairs of the muscle whether it wraps at a
+pose or not -- these forces are the spatial forces the moment arms (OpenSim's definition, the
+generalised force of a unit tension) and the spinal loads read, so inverse dynamics and the
+intervertebral loads see the same forces.
+
+The muscles without wraps keep the vectorised straight-line path of the geometry.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..frame import Frame
+from ..model import Model
+from ..spatial import wrenches
+from .wrapping.muscle import muscle_wraps
+from .wrapping.path import WrappedPath, point_forces_per_tension, wrapped_path
+from .wrapping.segment import PathWrap, surface_placement
+
+
+@dataclass(frozen=True)
+class WrappingMuscle:
+    """One wrapping muscle's constants in the batched geometry.
+
+    Attributes:
+        muscle: index of the muscle (sidecar order).
+        points: slice of its path points in the geometry's flat point arrays.
+        wraps: its wraps, PathWrapSet order.
+        surface_bodies: (n_wraps,) body index of each wrap's surface (frame body arrays).
+        links: the link name of each of its path points.
+    """
+
+    muscle: int
+    points: slice
+    wraps: tuple[PathWrap, ...]
+    surface_bodies: np.ndarray
+    links: tuple[str, ...]
+
+
+def wrapping_muscles(model: Model, muscle_of: np.ndarray) -> tuple[WrappingMuscle, ...]:
+    """The model's muscles that have wraps (``muscle_of``: the muscle of each flat path
+    point, points in muscle order)."""
+    body_index = model.kinematic_layout.body_index
+    start = np.searchsorted(muscle_of, np.arange(len(model.sidecar.muscles) + 1))
+    out = []
+    for mi, m in enumerate(model.sidecar.muscles):
+        wraps = muscle_wraps(model.sidecar, m)
+        if not wraps:
+            continue
+        bodies = np.array([body_index[w.surface.body] for w in wraps], dtype=int)
+        links = tuple(p.link for p in m.path)
+        out.append(
+            WrappingMuscle(mi, slice(int(start[mi]), int(start[mi + 1])), wraps, bodies, links)
+        )
+    return tuple(out)
+
+
+@dataclass(frozen=True)
+class WrappedForces:
+    """A wrapping muscle at one frame: its path, and its point forces per newton of tension
+    split into the path points' (``path_point_forces``: (n_path_points, 3), zero for inactive
+    points) and the spatial force of each of the muscle's bodies (``body_wrenches``: one
+    ``[force, moment about the ground origin]`` row per entry of ``bodies``)."""
+
+    path: WrappedPath
+    path_point_forces: np.ndarray
+    bodies: np.ndarray
+    body_wrenches: np.ndarray
+
+
+def wrapped_forces(
+    frame: Frame, muscle: WrappingMuscle, points_m: np.ndarray, active: np.ndarray, body_of
+) -> WrappedForces:
+    """The muscle's wrapped path at the frame from its path points in ground (``points_m``,
+    ``active``, ``body_of``: the muscle's slice of the geometry's arrays), with OpenSim's
+    point forces grouped per body."""
+    rot, origin = frame.body_rotations, frame.body_origins
+    placements = [
+        surface_placement(w.surface, rot[b], origin[b])
+        for w, b in zip(muscle.wraps, muscle.surface_bodies.tolist(), strict=True)
+    ]
+    path = wrapped_path(points_m, muscle.links, active, muscle.wraps, placements)
+    forces = point_forces_per_tension(path)
+    node_body = np.where(
+        path.point_index >= 0,
+        body_of[np.maximum(path.point_index, 0)],
+        muscle.surface_bodies[np.maximum(path.wrap_index, 0)],
+    )
+    on_points = np.zeros_like(points_m)
+    is_point = path.point_index >= 0
+    on_points[path.point_index[is_point]] = forces[is_point]
+    bodies, which = np.unique(node_body, return_inverse=True)
+    body_wrenches = np.zeros((len(bodies), 6))
+    np.add.at(body_wrenches, which, wrenches(path.points_m, forces))
+    return WrappedForces(path, on_points, bodies, body_wrenches)
