@@ -1,5 +1,5 @@
 """Intervertebral loads: a hand-computed two-body example and free-body equilibrium above every
-level of the full-body model."""
+level of the full-body model (its wrapping muscles pulling at their tangent points too)."""
 
 from __future__ import annotations
 
@@ -10,8 +10,11 @@ import pytest
 from two_vertebrae_osim import COM_M, GRAVITY, MASS_KG, MUSCLE_X_M, two_vertebrae_osim_text
 
 from pedspine import spatial
+from pedspine.frame import Frame
 from pedspine.model import Model
 from pedspine.muscles.paths import path_points_in_ground
+from pedspine.muscles.wrapping import point_forces_per_tension
+from pedspine.muscles.wrapping.muscle import muscle_wrapped_path
 from pedspine.statics.loads import HeldMass, PointForce, PureMoment
 from pedspine.statics.spinal_loads import intervertebral_joints, intervertebral_loads
 
@@ -101,6 +104,8 @@ def test_free_body_above_every_level_is_in_equilibrium():
     pin.framesForwardKinematics(model.pin_model, data, q)
     joints = {j.name: j for j in intervertebral_joints(model)}
     assert len(joints) >= 17, sorted(joints)
+    frame_state = Frame(model, q)
+    wrapping_crossed = 0  # (level, wrapping muscle) pairs where the muscle crosses the level
     for row in result.levels:
         joint = joints[row.level]
         above = _above(model, joint)
@@ -129,6 +134,17 @@ def test_free_body_above_every_level_is_in_equilibrium():
             else:
                 moments.append(t[:3, :3] @ np.array(load.moment_Nm))
         for i, m in enumerate(model.sidecar.muscles):  # muscles, point by point
+            if m.wraps:  # where the wrapping code puts its forces (tangent points included)
+                path = muscle_wrapped_path(frame_state, m)
+                pulls = tensions[i] * point_forces_per_tension(path)
+                for body, x, f in zip(path.bodies, path.points_m, pulls, strict=True):
+                    if body in above:
+                        forces.append(f)
+                        moments.append(np.cross(x - centre, f))
+                wrapping_crossed += any(b in above for b in path.bodies) and not all(
+                    b in above for b in path.bodies
+                )
+                continue
             active = [
                 p
                 for p in m.path
@@ -153,6 +169,7 @@ def test_free_body_above_every_level_is_in_equilibrium():
         scale = 1 + np.abs(disc_force).max()
         assert np.abs(total_f).max() < 1e-9 * scale, f"{row.level}: net force {total_f} N"
         assert np.abs(total_m).max() < 1e-9 * scale, f"{row.level}: net moment {total_m} N·m"
+    assert wrapping_crossed > 0, "no wrapping muscle crosses a level: wrapping is untested"
 
 
 def test_levels_of_the_cyclist_model():

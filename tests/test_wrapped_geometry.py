@@ -19,8 +19,9 @@ from pedspine.frame import Frame
 from pedspine.muscles.geometry import MuscleGeometry
 from pedspine.muscles.wrapping.muscle import muscle_moment_arms, muscle_wrapped_path
 
-#: batched and single-muscle code do the same arithmetic in a different grouping
-SAME_CODE_TOL_M = 1e-12
+#: batched and single-muscle code: the same path, moment arms summed in another grouping (about
+#: the ground origin, points up to 2 m from it: 3e-12 m seen on the cyclist)
+SAME_CODE_TOL_M = 1e-10
 LENGTH_TOL_M = 1e-6
 ARM_TOL_M = 1e-5  # m per rad
 

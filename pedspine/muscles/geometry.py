@@ -158,8 +158,12 @@ class MuscleGeometry:
         return out
 
     def _set_pattern(self) -> None:
-        """The skeleton's pattern: coordinates that move some but not all of a muscle's bodies,
-        plus the independent coordinates of its moving points."""
+        """The skeleton's pattern: coordinates that move some but not all of a muscle's bodies
+        (its wrap surfaces' included), plus the independent coordinates of its moving points.
+        A muscle with several wraps has entries on every coordinate that moves any of its
+        bodies: OpenSim directs its pulls between cached tangent points that a later pass may
+        have moved (docs/wrapping.md), so they can leave a net couple on the whole muscle,
+        and the coordinates above it get (small) moment arms, in OpenSim as here."""
         paths = self._paths
         moving = self._coordinates_moving()
         # the points are in muscle order: muscle mi's are paths.body_of[start[mi]:start[mi + 1]]
@@ -169,7 +173,9 @@ class MuscleGeometry:
         for mi, m in enumerate(self.model.sidecar.muscles):
             on = paths.body_of[start[mi] : start[mi + 1]]
             bodies = moving[np.concatenate([on, surface_bodies.get(mi, on[:0])])]
-            crossed = set(np.flatnonzero(bodies.any(axis=0) & ~bodies.all(axis=0)).tolist())
+            some = bodies.any(axis=0)
+            several_wraps = len(m.wraps) > 1 and mi in surface_bodies
+            crossed = set(np.flatnonzero(some if several_wraps else some & ~bodies.all(axis=0)))
             for p in m.path:
                 if p.kind == "moving":
                     for c in p.coordinates:
