@@ -1,0 +1,150 @@
+"""Forces of wrapping muscles in the statics: a wrapping muscle pulls on its wrap surfaces'
+bodies at the tangent points, so inverse dynamics and the intervertebral loads stay consistent.
+
+* the generalised forces of the forces the wrapped paths apply (Pinocchio's frame Jacobians,
+  point by point: tests/reference_statics.py) equal ``J^T f`` from the batched moment arms;
+* on the wrap cases' leg chain renamed to a spine (sacrum welded to ground, lumbar5 on a
+  three-rotation joint, lumbar4 on a two-rotation one: both are intervertebral joints for
+  pedspine), with the surfaces on lumbar5 and arbitrary tensions, pedspine's intervertebral loads
+  equal OpenSim 4.6's joint reactions (``Joint.calcReactionOnChildExpressedInGround``, the
+  muscles' tensions set by ``overrideActuation``, no other actuator, the accelerations OpenSim's
+  forward dynamics gives them) within 1e-6 N and 1e-6 N m.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import requires_opensim
+from reference_statics import generalized_forces_of_points, muscle_point_forces
+from wrap_cases import kind_case, random_poses, special_case
+from wrap_osim import wrap_model_text
+
+from pedspine.frame import Frame
+from pedspine.model import Model
+from pedspine.muscles.geometry import MuscleGeometry
+from pedspine.statics.spinal_loads import intervertebral_joints, intervertebral_loads
+
+#: generalised forces of unit tensions (m): rounding of sums about the ground origin
+GENERALISED_TOL_M = 1e-9
+REACTION_TOL_N = 1e-6
+REACTION_TOL_NM = 1e-6
+#: the leg chain's bodies as spinal segments
+SPINE_NAMES = (("pelvis", "sacrum"), ("thigh", "lumbar5"), ("shank", "lumbar4"))
+CASES = {"cylinder": lambda: kind_case("cylinder"), "special": special_case}
+
+
+@cache
+def spine_case(name: str):
+    """(pedspine model, .osim path) of a wrap case with its bodies renamed to a spine."""
+    from pedspine.osim import import_osim
+
+    text = wrap_model_text(*CASES[name]())
+    for old, new in SPINE_NAMES:
+        text = text.replace(old, new)
+    out = Path(tempfile.mkdtemp(prefix=f"pedspine-wrap-spine-{name}-"))
+    osim = out / f"spine_{name}.osim"
+    osim.write_text(text)
+    return Model.load(import_osim(osim, out).sidecar_path), osim
+
+
+def _wrapping_generalised_force_failures(model, q, what) -> list[str]:
+    arms = MuscleGeometry(model).at(Frame(model, q)).moment_arms.toarray()
+    out = []
+    for i, m in enumerate(model.sidecar.muscles):
+        if not m.wraps or any(p.kind == "moving" for p in m.path):
+            continue  # a moving point's own motion is not a body's (test_wrapped_geometry)
+        unit = np.zeros(len(model.sidecar.muscles))
+        unit[i] = 1.0
+        ref = generalized_forces_of_points(model, q, muscle_point_forces(model, q, unit))
+        err = float(np.max(np.abs(arms[i] - ref)))
+        if err > GENERALISED_TOL_M:
+            out.append(f"{what} {m.name}: J^T f off by {err:.3g} m")
+    return out
+
+
+@pytest.mark.parametrize("name", tuple(CASES))
+def test_moment_arms_are_the_generalised_forces_of_the_wrapped_pulls(name):
+    model, _ = spine_case(name)
+    failures = []
+    for k, pose in enumerate(random_poses()[:5]):
+        q = model.configuration(pose)
+        failures += _wrapping_generalised_force_failures(model, q, f"{name} pose {k}")
+    assert not failures, f"{len(failures)} differences: " + "; ".join(failures[:5])
+
+
+def test_cyclist_moment_arms_are_the_generalised_forces_of_the_wrapped_pulls():
+    """The shipped cyclist model's wrapping muscles (66; the four biceps, with a moving point,
+    left out) at a seeded pose."""
+    from test_frame import seeded_pose
+
+    model = Model.shipped("cyclistFullBodyMuscle")
+    assert sum(bool(m.wraps) for m in model.sidecar.muscles) == 66
+    failures = _wrapping_generalised_force_failures(model, seeded_pose(model, 0), "cyclist")
+    assert not failures, f"{len(failures)} differences: " + "; ".join(failures[:5])
+
+
+def _opensim_reactions(peer, model, q, tensions):
+    """(accelerations in model coordinate order, {joint: (force, moment) on the child at its
+    frame's origin, ground axes}) of OpenSim at pose q, zero speeds, muscle tensions set."""
+    peer.set_pose(model.coordinate_values(q))
+    state = peer.state
+    muscles = peer.model.getMuscles()
+    for m, t in zip(model.sidecar.muscles, tensions, strict=True):
+        muscles.get(m.name).overrideActuation(state, True)
+        muscles.get(m.name).setOverrideActuation(state, float(t))
+    for c in peer.coordinates.values():
+        c.setSpeedValue(state, 0.0)
+    peer.model.realizeAcceleration(state)
+    acc = np.array(
+        [peer.coordinates[c.name].getAccelerationValue(state) for c in model.sidecar.coordinates]
+    )
+    out = {}
+    joints = peer.model.getJointSet()
+    for j in intervertebral_joints(model):
+        sv = joints.get(j.name).calcReactionOnChildExpressedInGround(state)
+        moment = np.array([sv.get(0).get(i) for i in range(3)])
+        force = np.array([sv.get(1).get(i) for i in range(3)])
+        r = joints.get(j.name).getParentFrame().getTransformInGround(state).R()
+        disc = np.array([[r.get(a, b) for b in range(3)] for a in range(3)])
+        out[j.name] = (force, moment, disc)
+    return acc, out
+
+
+@requires_opensim
+@pytest.mark.opensim
+@pytest.mark.parametrize("name", tuple(CASES))
+def test_intervertebral_loads_equal_opensim_joint_reactions(name):
+    from pedspine.osim.peer import OpenSimPeer
+
+    model, osim = spine_case(name)
+    assert [j.name for j in intervertebral_joints(model)] == ["hip", "knee"]
+    peer = OpenSimPeer(osim, forces=True)
+    geometry = MuscleGeometry(model)
+    rng = np.random.default_rng(19)
+    failures, wrapped = [], 0
+    for k, pose in enumerate(random_poses()[:8]):
+        q = model.configuration(pose)
+        tensions = rng.uniform(0.0, 300.0, len(model.sidecar.muscles))
+        acc, theirs = _opensim_reactions(peer, model, q, tensions)
+        state = geometry.at(Frame(model, q))
+        wrapped += sum(any(w is not None for w in p.wraps) for p in state.wrapped_paths.values())
+        ours = intervertebral_loads(
+            model, q, tensions, geometry=geometry, velocity=np.zeros_like(acc), acceleration=acc
+        )
+        for row in ours.levels:
+            force, moment, disc = theirs[row.level]
+            f = disc @ [row.shear_ap_N, row.compression_N, row.shear_ml_N]
+            m = disc @ [row.moment_x_Nm, row.moment_y_Nm, row.moment_z_Nm]
+            df, dm = np.abs(f - force).max(), np.abs(m - moment).max()
+            if df > REACTION_TOL_N or dm > REACTION_TOL_NM:
+                failures.append(
+                    f"{name} pose {k} {row.level}: force off by {df:.3g} N, "
+                    f"moment by {dm:.3g} N m (OpenSim {force}, {moment})"
+                )
+    assert wrapped > 50, f"{name}: only {wrapped} wrapped muscle-poses"
+    assert not failures, f"{len(failures)} differences: " + "; ".join(failures[:5])
