@@ -107,7 +107,9 @@ class MuscleGeometry:
     """Precomputed path-point layout and moment-arm pattern of a model; :meth:`at` evaluates
     a frame."""
 
-    def __init__(self, model: Model):
+    def __init__(self, model: Model, *, wrapping: bool = True):
+        """``wrapping`` False: every muscle as straight segments between its path points, its
+        wraps ignored (how pedspine computed every muscle before wrapping; for comparisons)."""
         self.model = model
         layout = model.kinematic_layout
         self.n_muscles = len(model.sidecar.muscles)
@@ -115,7 +117,7 @@ class MuscleGeometry:
         self.n_coordinates = len(self.coordinates)
         self._col = {c: i for i, c in enumerate(self.coordinates)}
         self._paths = _path_layout(model)
-        self._wrapping = wrapping_muscles(model, self._paths.muscle_of)
+        self._wrapping = wrapping_muscles(model, self._paths.muscle_of) if wrapping else ()
         # the coordinate column each extended Jacobian column drives
         fold = layout.column_to_coordinate
         self._ext_col = np.argmax(fold != 0, axis=1)
