@@ -43,7 +43,12 @@ def verdict(met: bool) -> str:
 
 
 def poses(model):
-    return [model.pose({k: v for k, v in p.items() if k in model.coordinates}) for p in POSES_DEG]
+    """The benchmark's poses, each value clamped to the model's range (the pediatric knees
+    flex the other way from the cyclist's)."""
+    return [
+        model.pose({k: v for k, v in p.items() if k in model.coordinates}, clamp=True)
+        for p in POSES_DEG
+    ]
 
 
 def geometry_ms(repeat: int) -> tuple[float, float, int]:

@@ -386,10 +386,11 @@ def convert(model: OsimModel, urdf_name: str, approximation: str = "least_square
             "Wrap surfaces (WrapCylinder, WrapSphere, WrapEllipsoid, WrapTorus) and each muscle's "
             "path wraps are in the sidecar (wrap_surfaces, muscles[].wraps; "
             "pedspine.muscles.wrapping computes the wrapped paths as OpenSim does, "
-            "docs/wrapping.md), but pedspine's batched muscle geometry and statics do not use "
-            "them yet: there the muscles listed under wrapping_muscles (flagged uses_wrapping) "
-            "take the straight line through their points. A muscle that wraps over an "
-            "unmodelled_wrap_objects entry has no wraps in the sidecar.",
+            "docs/wrapping.md); the muscle geometry and the statics use them: the lengths and "
+            "moment arms of the muscles listed under wrapping_muscles are their wrapped paths', "
+            "and their pulls at the tangent points load the wrap surfaces' bodies. A muscle "
+            "that wraps over an unmodelled_wrap_objects entry has no wraps in the sidecar and "
+            "takes the straight line through its points.",
         ],
     }
     return Conversion(urdf, sidecar, report)
