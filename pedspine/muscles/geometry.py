@@ -17,6 +17,12 @@ follows the skeleton: a muscle has entries only on the coordinates between the b
 attaches to (those that move some but not all of its points), plus the coordinates that drive
 its moving points. The same pass gives the force each path point receives per newton of its
 muscle's tension (``-c_k``), which the spinal loads read.
+
+Muscles with wraps in the sidecar take their wrapped path instead (:mod:`.wrapped_geometry`,
+OpenSim 4.6's): its length, and OpenSim's pulls per newton of tension grouped into the same
+(muscle, body) spatial forces, a wrap surface's body being one of the muscle's pairs (it
+receives the pulls at the tangent points); the moment arms and spinal loads then follow from
+those pairs as above. ``MuscleGeometry(model, wrapping=False)`` ignores every wrap.
 """
 
 from __future__ import annotations

@@ -3,8 +3,8 @@
 A path is the ordered list of its *active* points: fixed points always, conditional points
 while their coordinate lies in their range (bounds included, as OpenSim), moving points at
 the location their functions give for the current coordinate values. The length is the sum of
-the straight segments between consecutive active points; wrapping is not modelled (muscles
-that use it are flagged ``uses_wrapping`` in the sidecar).
+the straight segments between consecutive active points: the path of a muscle without wraps
+(muscles with wraps: :mod:`pedspine.muscles.wrapping`, which the batched geometry uses).
 """
 
 from __future__ import annotations
