@@ -8,7 +8,9 @@ bodies at the tangent points, so inverse dynamics and the intervertebral loads s
   pedspine), with the surfaces on lumbar5 and arbitrary tensions, pedspine's intervertebral loads
   equal OpenSim 4.6's joint reactions (``Joint.calcReactionOnChildExpressedInGround``, the
   muscles' tensions set by ``overrideActuation``, no other actuator, the accelerations OpenSim's
-  forward dynamics gives them) within 1e-6 N and 1e-6 N m.
+  forward dynamics gives them) within 1e-6 N and 1e-6 N m;
+* (slow) static optimisation of the cyclist model agrees with OpenSim's StaticOptimization,
+  its wrapping muscles included.
 """
 
 from __future__ import annotations
@@ -148,3 +150,67 @@ def test_intervertebral_loads_equal_opensim_joint_reactions(name):
                 )
     assert wrapped > 50, f"{name}: only {wrapped} wrapped muscle-poses"
     assert not failures, f"{len(failures)} differences: " + "; ".join(failures[:5])
+
+
+#: poses of the cyclist comparison (degrees): straight, and both legs flexed as on a bicycle
+CYCLIST_POSES_DEG = [
+    {},
+    {
+        "hip_flexion_r": 60,
+        "knee_angle_r": 70,
+        "ankle_angle_r": 10,
+        "hip_flexion_l": 30,
+        "knee_angle_l": 40,
+    },
+]
+#: OpenSim agreement bar (as on Gait2354, tests/test_static_optimization.py)
+OPENSIM_ACTIVATION_TOL = 0.02
+
+
+@requires_opensim
+@pytest.mark.opensim
+@pytest.mark.slow
+def test_cyclist_static_optimization_matches_opensim(tmp_path):
+    """OpenSim 4.6's StaticOptimization on the cyclist model (its knee functions linearised as
+    the importer linearises them, so that the kinematics are exact; muscle physiology on; the
+    same reserves and floor actuators) against pedspine's on the imported model: every
+    activation within 0.02, the 66 wrapping muscles included (before the statics wrapped:
+    max |da| 0.99). About 3 minutes of OpenSim per pose."""
+    import json
+
+    from conftest import source_model
+    from test_osim_vs_opensim import linearise
+    from test_static_optimization import FLOOR
+
+    from pedspine.osim import import_osim
+    from pedspine.osim.peer import static_optimization
+    from pedspine.statics.static_optimization import StaticOptimization
+
+    osim = source_model("cyclistFullBodyMuscle")
+    result = import_osim(osim, tmp_path / "m")
+    model = Model.load(result.sidecar_path)
+    linearised = tmp_path / "cyclist.linearised.osim"
+    linearise(osim, json.loads(result.report_path.read_text()), linearised)
+    poses = [model.pose(p) for p in CYCLIST_POSES_DEG]
+    theirs, _ = static_optimization(
+        linearised,
+        [model.coordinate_values(q) for q in poses],
+        tmp_path / "so",
+        point_actuators=[(p.name, p.body, p.point_m, p.max_force_N) for p in FLOOR],
+    )
+    so = StaticOptimization(model, point_actuators=FLOOR)
+    wrapping = {m.name for m in model.sidecar.muscles if m.wraps}
+    assert len(wrapping) == 66
+    active_wrapping = 0
+    for k, q in enumerate(poses):
+        ours = so.solve(q)
+        assert ours.solved, f"cyclist pose {CYCLIST_POSES_DEG[k]}: {ours.status}"
+        da = np.array([ours.activation(m) - theirs[k][m] for m in ours.muscle_names])
+        worst = int(np.argmax(np.abs(da)))
+        name = ours.muscle_names[worst]
+        assert abs(da[worst]) < OPENSIM_ACTIVATION_TOL, (
+            f"cyclist pose {CYCLIST_POSES_DEG[k]}: {name} (wrapping: {name in wrapping}) "
+            f"{ours.activations[worst]} vs OpenSim {theirs[k][name]}"
+        )
+        active_wrapping += sum(theirs[k][m] > 0.01 for m in wrapping)
+    assert active_wrapping > 0, "no wrapping muscle active at any pose: wrapping untested"
