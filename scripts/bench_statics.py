@@ -2,8 +2,8 @@
 
 On Gait2354 (imported with tangent knee approximations, exact at straight knees) and the
 cyclist model (520 muscles, 115 degrees of freedom; max isometric force as capacity on both
-sides, so that the comparison does not hang on the fibre lengths of the 66 muscles OpenSim
-wraps and pedspine does not), over the same static
+sides, as measured before pedspine wrapped the 66 muscles OpenSim wraps; with muscle
+physiology on, tests/test_wrapped_statics.py compares them), over the same static
 poses, with the same reserves (1 N·m per coordinate) and floor point actuators (10 kN):
 
 * the adult base models too (``--models adult_male``), pedspine only, muscle physiology on;
