@@ -55,8 +55,17 @@ def test_base_models_carry_the_24_wrapping_muscles(name):
 
 @requires_opensim
 @pytest.mark.opensim
-@pytest.mark.parametrize("name", ("adult_male", "adult_female"))
-def test_base_wrapping_muscles_match_opensim(name):
+@pytest.mark.parametrize(
+    "name, n_poses",
+    [
+        ("adult_male", 3),  # the quick check of ``-m "not slow"``
+        pytest.param("adult_male", N_POSES, marks=pytest.mark.slow),
+        pytest.param("adult_female", N_POSES, marks=pytest.mark.slow),
+    ],
+)
+def test_base_wrapping_muscles_match_opensim(name, n_poses):
+    """Every wrapping muscle's length and moment arms against OpenSim 4.6 on the base model's
+    own .osim at seeded poses (OpenSim's computeMomentArm on every coordinate is the cost)."""
     from pedspine.osim.peer import OpenSimPeer
 
     model = Model.shipped(name)
@@ -65,7 +74,7 @@ def test_base_wrapping_muscles_match_opensim(name):
     index = {m.name: i for i, m in enumerate(model.sidecar.muscles)}
     theirs = peer.model.getMuscles()
     failures, wrapped, worst_l, worst_r = [], 0, 0.0, 0.0
-    for k, pose in enumerate(_poses(model)):
+    for k, pose in enumerate(_poses(model)[:n_poses]):
         q = model.configuration(pose)
         state = geometry.at(Frame(model, q))
         arms = state.moment_arms.toarray()
@@ -87,7 +96,8 @@ def test_base_wrapping_muscles_match_opensim(name):
                 if abs(r - arms[i, j]) > ARM_TOL_M:
                     failures.append(f"pose {k} {name_m} {c}: {arms[i, j]:.6g} vs OpenSim {r:.6g}")
     print(f"{name}: worst length {worst_l:.3g} m, moment arm {worst_r:.3g} m, wrapped {wrapped}")
-    assert wrapped >= MIN_WRAPPED, f"{name}: only {wrapped} wrapped muscle-poses"
+    needed = MIN_WRAPPED * n_poses // N_POSES
+    assert wrapped >= needed, f"{name}: only {wrapped} wrapped muscle-poses in {n_poses} poses"
     assert not failures, f"{name}: {len(failures)} differences: " + "; ".join(failures[:5])
 
 

@@ -13,7 +13,7 @@ import json
 
 import numpy as np
 import pytest
-from conftest import requires_opensim
+from conftest import requires_opensim, slow_except
 
 from pedspine.frame import Frame
 from pedspine.model import Model
@@ -57,10 +57,19 @@ def load(name, synthetic_model):
     return synthetic_model if name == "synthetic" else Model.shipped(name)
 
 
-@pytest.mark.parametrize("name", ["gait2354_simbody", "cyclistFullBodyMuscle", "synthetic"])
+@pytest.mark.parametrize(
+    "name",
+    slow_except(
+        ["gait2354_simbody", "cyclistFullBodyMuscle", "synthetic"],
+        ["gait2354_simbody", "synthetic"],
+    ),
+)
 def test_moment_arms_match_finite_differences(name, synthetic_model):
+    """The straight-line muscles' moment arms equal central differences of their lengths (the
+    wrapping muscles' are checked in test_wrapped_geometry.py: here their wraps are ignored,
+    which leaves the straight muscles' numbers as they are and saves their cost)."""
     model = load(name, synthetic_model)
-    geometry = MuscleGeometry(model)
+    geometry = MuscleGeometry(model, wrapping=False)
     names = [m.name for m in model.sidecar.muscles]
     straight = np.array([not m.wraps for m in model.sidecar.muscles])
     rng = np.random.default_rng(11)
