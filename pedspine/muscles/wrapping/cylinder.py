@@ -25,24 +25,29 @@ import math
 import numpy as np
 
 from .surface import ALL_SIDES, INSIDE, NO_WRAP, Quadrant, SurfaceWrap, WrapStatus
-from .vectors import (
-    acos,
+from .triples import (
+    Triple,
+    add,
+    along,
+    array,
     closest_point_on_line,
     closest_points_of_lines,
     cross,
     distance_sq_point_to_line,
     dot,
     norm,
-    rotation_about_z,
+    rotate_about_z,
+    scale,
     segment_plane_intersection,
-    sign,
-    sqrt,
+    sub,
+    triple,
     unit,
     unit_or_nan,
 )
+from .vectors import acos, sign, sqrt
 
-AXIS_POINT = np.array([0.0, 0.0, -1.0])
-AXIS = np.array([0.0, 0.0, 1.0])
+AXIS_POINT = (0.0, 0.0, -1.0)
+AXIS = (0.0, 0.0, 1.0)
 #: tangency wanted at the end points when the tangent points are refined (rad)
 TANGENCY_TOLERANCE_RAD = 0.1 * math.pi / 180.0
 MAX_REFINEMENTS = 100
@@ -62,8 +67,10 @@ def wrap_cylinder(
     """Wrap the segment p1 -> p2 (surface frame, m) over the cylinder.
 
     ``refine_tangency``: OpenSim's iterative tangency refinement, which it applies when the
-    muscle's path has more than one wrap (step 4 of the module docstring).
+    muscle's path has more than one wrap (step 4 of the module docstring). The computation
+    runs on plain floats (:mod:`.triples`); the result holds numpy arrays.
     """
+    p1, p2 = triple(p1), triple(p2)
     r_sq = radius_m * radius_m
     if (
         distance_sq_point_to_line(p1, AXIS_POINT, AXIS) < r_sq
@@ -72,9 +79,9 @@ def wrap_cylinder(
         return INSIDE
     half = 0.5 * length_m
     near_line, t_line, near_axis, _ = closest_points_of_lines(
-        p1, p2, np.array([0.0, 0.0, -half]), np.array([0.0, 0.0, half])
+        p1, p2, (0.0, 0.0, -half), (0.0, 0.0, half)
     )
-    crosses = _sq(near_line - near_axis) < r_sq and 0.0 < t_line < 1.0
+    crosses = _sq(sub(near_line, near_axis)) < r_sq and 0.0 < t_line < 1.0
     status = WrapStatus.MANDATORY if crosses else WrapStatus.WRAPPED
     if quadrant.sign == 0 and not crosses:
         return NO_WRAP
@@ -85,7 +92,9 @@ def wrap_cylinder(
     c1, c2 = _tangent_candidates(p1, radius_m), _tangent_candidates(p2, radius_m)
     if quadrant.sign != 0:
         r1, r2, far_side = _constrained_pair(c1, c2, quadrant)
-        long_wrap = dot((r1 - c1.on_axis) + (r2 - c2.on_axis), (r1 - p1) + (r2 - p2)) < 0.0
+        long_wrap = (
+            dot(add(sub(r1, c1.on_axis), sub(r2, c2.on_axis)), add(sub(r1, p1), sub(r2, p2))) < 0.0
+        )
     else:
         r1, r2 = _unconstrained_pair(c1, c2)
         far_side = long_wrap = False
@@ -96,7 +105,7 @@ def wrap_cylinder(
     return _spiral(p1, p2, r1, r2, radius_m, long_wrap, refine_tangency, status)
 
 
-def _sq(v: np.ndarray) -> float:
+def _sq(v: Triple) -> float:
     return dot(v, v)
 
 
@@ -128,17 +137,17 @@ class _Candidates:
         self.a, self.b, self.on_axis, self.distance = a, b, on_axis, distance
 
 
-def _tangent_candidates(p: np.ndarray, radius_m: float) -> _Candidates:
+def _tangent_candidates(p: Triple, radius_m: float) -> _Candidates:
     on_axis, _ = closest_point_on_line(p, AXIS_POINT, AXIS)
-    out, dist = unit(p - on_axis)
-    along = radius_m * (radius_m / dist)  # R sin(theta): from the axis to the chord's foot
-    foot = on_axis + along * out
-    half_chord = sqrt(radius_m * radius_m - along * along)
-    side = cross(AXIS, out)
-    return _Candidates(foot + half_chord * side, foot - half_chord * side, on_axis, dist)
+    out, dist = unit(sub(p, on_axis))
+    to_foot = radius_m * (radius_m / dist)  # R sin(theta): from the axis to the chord's foot
+    foot = along(on_axis, to_foot, out)
+    half_chord = sqrt(radius_m * radius_m - to_foot * to_foot)
+    side = scale(half_chord, cross(AXIS, out))
+    return _Candidates(add(foot, side), sub(foot, side), on_axis, dist)
 
 
-def _angle(u: np.ndarray, v: np.ndarray) -> float:
+def _angle(u: Triple, v: Triple) -> float:
     return acos(dot(u, v) / (norm(u) * norm(v)))
 
 
@@ -147,8 +156,8 @@ def _constrained_pair(c1: _Candidates, c2: _Candidates, quadrant: Quadrant):
     is (a1, b2) or (b1, a2), picked by which candidates lie on the allowed side, and
     ``far_side`` tells which apex to use."""
     ax, s = quadrant.axis, quadrant.sign
-    alpha = _angle(c1.a - c1.on_axis, c2.b - c2.on_axis)
-    beta = _angle(c1.b - c1.on_axis, c2.a - c2.on_axis)
+    alpha = _angle(sub(c1.a, c1.on_axis), sub(c2.b, c2.on_axis))
+    beta = _angle(sub(c1.b, c1.on_axis), sub(c2.a, c2.on_axis))
     a_wider = alpha > beta
     on = [sign(c1.a[ax]) == s, sign(c1.b[ax]) == s, sign(c2.a[ax]) == s, sign(c2.b[ax]) == s]
     first_a = (c1.a, c2.b, a_wider)  # r1 = a1, r2 = b2
@@ -169,10 +178,10 @@ def _constrained_pair(c1: _Candidates, c2: _Candidates, quadrant: Quadrant):
 
 def _unconstrained_pair(c1: _Candidates, c2: _Candidates):
     """The candidate pair closest in angle about the axis (first of the largest dots)."""
-    u1a, _ = unit(c1.a - c1.on_axis)
-    u1b, _ = unit(c1.b - c1.on_axis)
-    u2a, _ = unit(c2.a - c2.on_axis)
-    u2b, _ = unit(c2.b - c2.on_axis)
+    u1a, _ = unit(sub(c1.a, c1.on_axis))
+    u1b, _ = unit(sub(c1.b, c1.on_axis))
+    u2a, _ = unit(sub(c2.a, c2.on_axis))
+    u2b, _ = unit(sub(c2.b, c2.on_axis))
     d1, d2, d3, d4 = dot(u1a, u2a), dot(u1a, u2b), dot(u1b, u2a), dot(u1b, u2b)
     if d1 > d2 and d1 > d3 and d1 > d4:
         return c1.a, c2.a
@@ -188,16 +197,16 @@ def _apex(p1, p2, c1: _Candidates, c2: _Candidates, radius_m: float, far_side: b
     on the surface line facing (or, far side, opposite) the point of the segment that divides
     it in the ratio of the end points' distances from the axis."""
     t = c1.distance / (c1.distance + c2.distance)
-    mid = p1 + t * (p2 - p1)
+    mid = along(p1, t, sub(p2, p1))
     axis_pt, _ = closest_point_on_line(mid, AXIS_POINT, AXIS)
-    l1, _ = unit(p1 - axis_pt)
-    l2, _ = unit(p2 - axis_pt)
+    l1, _ = unit(sub(p1, axis_pt))
+    l2, _ = unit(sub(p2, axis_pt))
     normal, _ = unit(unit_or_nan(cross(l1, l2)))
     v1, _ = unit(cross(AXIS, normal))
     v2, _ = unit(cross(normal, AXIS))
-    apex1 = axis_pt + radius_m * v1
-    apex2 = axis_pt + radius_m * v2
-    nearer_1 = _sq(mid - apex1) < _sq(mid - apex2)
+    apex1 = along(axis_pt, radius_m, v1)
+    apex2 = along(axis_pt, radius_m, v2)
+    nearer_1 = _sq(sub(mid, apex1)) < _sq(sub(mid, apex2))
     if far_side:
         return apex2 if nearer_1 else apex1
     return apex1 if nearer_1 else apex2
@@ -207,22 +216,23 @@ def _slide_to_plane(p1, p2, apex, r1, r2, axis1, axis2):
     """Slide r1 and r2 along their surface lines to the plane through p1, p2 and the apex
     (each only if the crossing lies within 10 m and, seen along the axis, is not beyond
     the other end's foot; OpenSim's test, kept as it is)."""
-    u, _ = unit(p1 - apex)
-    v, _ = unit(p2 - apex)
+    u, _ = unit(sub(p1, apex))
+    v, _ = unit(sub(p2, apex))
     normal = unit_or_nan(cross(u, v))
     d = -dot(p1, normal)
-    r1p = segment_plane_intersection(r1 - 10.0 * AXIS, r1 + 10.0 * AXIS, normal, d)
-    r2p = segment_plane_intersection(r2 - 10.0 * AXIS, r2 + 10.0 * AXIS, normal, d)
+    ten = (0.0, 0.0, 10.0)  # 10 m along the axis
+    r1p = segment_plane_intersection(sub(r1, ten), add(r1, ten), normal, d)
+    r2p = segment_plane_intersection(sub(r2, ten), add(r2, ten), normal, d)
     new1, new2 = r1, r2
     if r1p is not None:
         # OpenSim projects onto the line through axis1 *along the vector axis2* (a point,
         # used as a direction): parallel to the axis unless axis2 is the origin
         foot, _ = closest_point_on_line(r1p, axis1, axis2)
-        if _sq(foot - axis2) < _sq(axis1 - axis2):
+        if _sq(sub(foot, axis2)) < _sq(sub(axis1, axis2)):
             new1 = r1p
     if r2p is not None:
         foot, _ = closest_point_on_line(r2p, axis2, axis1)
-        if _sq(foot - axis1) < _sq(axis2 - axis1):
+        if _sq(sub(foot, axis1)) < _sq(sub(axis2, axis1)):
             new2 = r2p
     return new1, new2
 
@@ -230,23 +240,24 @@ def _slide_to_plane(p1, p2, apex, r1, r2, axis1, axis2):
 def _spiral(p1, p2, r1, r2, radius_m, long_wrap, refine, status) -> SurfaceWrap:
     """The helix from r1 to r2 (the long way round when ``long_wrap``), with OpenSim's
     tangency refinement when ``refine``."""
-    r1, r2 = r1.copy(), r2.copy()
     refinements = 0
     while True:
         theta, dz, length = _helix(r1, r2, radius_m, long_wrap)
         n_steps = max(int(length / SPIRAL_STEP_M), 1)
         if refine and n_steps >= 2 and refinements < MAX_REFINEMENTS:
             t = 1.0 / n_steps
-            moved1 = _refine_tangent(p1, r1, _helix_point(r1, theta, dz, long_wrap, t))
+            new1 = _refine_tangent(p1, r1, _helix_point(r1, theta, dz, long_wrap, t))
             # (r1 may have moved: OpenSim's second test uses the moved r1 and the old helix)
-            moved2 = _refine_tangent(p2, r2, _helix_point(r1, theta, dz, long_wrap, 1.0 - t))
-            if moved1 or moved2:
+            r1 = new1 or r1
+            new2 = _refine_tangent(p2, r2, _helix_point(r1, theta, dz, long_wrap, 1.0 - t))
+            r2 = new2 or r2
+            if new1 or new2:
                 refinements += 1
                 continue
         break
     pts = [_helix_point(r1, theta, dz, long_wrap, i / n_steps) for i in range(n_steps + 1)]
     converged = not (refine and refinements >= MAX_REFINEMENTS)
-    return SurfaceWrap(status, r1, r2, length, np.array(pts), converged)
+    return SurfaceWrap(status, array(r1), array(r2), length, np.array(pts), converged)
 
 
 def _helix(r1, r2, radius_m, long_wrap):
@@ -254,8 +265,8 @@ def _helix(r1, r2, radius_m, long_wrap):
     the angle is 2 pi - theta (OpenSim's, also when theta < 0)."""
     f1, _ = closest_point_on_line(r1, AXIS_POINT, AXIS)
     f2, _ = closest_point_on_line(r2, AXIS_POINT, AXIS)
-    dz = dot(f2 - f1, AXIS)
-    u, v = r1 - f1, r2 - f2
+    dz = dot(sub(f2, f1), AXIS)
+    u, v = sub(r1, f1), sub(r2, f2)
     theta = math.atan2(dot(cross(u, v), AXIS), dot(u, v))
     if long_wrap:
         theta = 2.0 * math.pi - theta
@@ -265,19 +276,20 @@ def _helix(r1, r2, radius_m, long_wrap):
 
 def _helix_point(r1, theta, dz, long_wrap, t):
     sense = -1.0 if long_wrap else 1.0
-    return rotation_about_z(sense * t * theta) @ r1 + AXIS * (t * dz)
+    x, y, z = rotate_about_z(sense * t * theta, r1)
+    rise = t * dz
+    return (x + 0.0 * rise, y + 0.0 * rise, z + rise)  # numpy's + AXIS * rise, term by term
 
 
-def _refine_tangent(p: np.ndarray, r: np.ndarray, w: np.ndarray) -> bool:
-    """Slide tangent point r (in place) along the axis when the line p -> r and the helix's
-    first piece r -> w meet the axis at angles more than the tolerance apart: to 1.5 times
-    the way towards where the line p -> w crosses r's surface line. True if moved."""
-    pr, _ = unit(r - p)
-    rw, _ = unit(w - r)
+def _refine_tangent(p: Triple, r: Triple, w: Triple) -> Triple | None:
+    """Tangent point r slid along the axis when the line p -> r and the helix's first piece
+    r -> w meet the axis at angles more than the tolerance apart: to 1.5 times the way
+    towards where the line p -> w crosses r's surface line. None if not moved."""
+    pr, _ = unit(sub(r, p))
+    rw, _ = unit(sub(w, r))
     if not abs(acos(dot(pr, AXIS)) - acos(dot(rw, AXIS))) > TANGENCY_TOLERANCE_RAD:
-        return False
+        return None
     p_foot, _ = closest_point_on_line(p, r, AXIS)
     w_foot, _ = closest_point_on_line(w, r, AXIS)
     _, _, crossing, _ = closest_points_of_lines(p, w, p_foot, w_foot)
-    r += 1.5 * (crossing - r)
-    return True
+    return along(r, 1.5, sub(crossing, r))
