@@ -21,6 +21,8 @@ import math
 
 import numpy as np
 
+from .triples import add, along, array, sub, triple
+from .triples import unit as unit3
 from .vectors import acos, cross, dot, unit
 
 RESIDUAL_SQ = 1e-8
@@ -43,27 +45,25 @@ def tangent_point(
     """The tangent point of ``end_point`` in the plane, iterated from ``start``.
 
     ``excess``: ``sum((end_point - centre)^2 / abc^2) - 1``; an end point on the ellipsoid
-    (|excess| < 1e-4) is its own tangent point.
+    (|excess| < 1e-4) is its own tangent point. The residuals run on plain floats
+    (:mod:`.triples`), the 4 x 4 linear algebra in numpy, as before.
     """
     if abs(excess) < 1e-4:
         return end_point.copy()
     inv_a2 = 1.0 / (abc * abc)
-    r = start.copy()
-    d = -dot(2.0 * (r - centre) * inv_a2, r)
-    ssq = _residual_sq(r, d, end_point, centre, abc, normal, offset)
+    d = -dot(2.0 * (start - centre) * inv_a2, start)
+    fixed = (triple(end_point), triple(centre), triple(abc), triple(normal), offset)
+    ia2 = triple(inv_a2)
+    r = triple(start)
+    ssq = _residual_sq(r, d, *fixed)
     ssq_old = ssq
     damping = 0.01
     for _ in range(MAX_STEPS):
         if not ssq > RESIDUAL_SQ:
             break
-        jac_t = np.empty((4, 4))  # rows: unknowns (r, d); columns: the four residuals
-        jac_t[:3, 0] = normal
-        jac_t[:3, 1] = 2.0 * (r - centre) * inv_a2
-        jac_t[:3, 2] = 2.0 * (2.0 * r - centre) * inv_a2
-        jac_t[:3, 3] = 2.0 * end_point * inv_a2
-        jac_t[3] = (0.0, 0.0, 1.0, 1.0)
-        scale = _step_scale(end_point, r, centre)
-        grad = -jac_t @ _residuals(r, d, end_point, centre, abc, normal, offset)
+        jac_t = _jacobian_t(r, fixed[0], fixed[1], ia2, fixed[3])
+        scale = _step_scale(fixed[0], r, fixed[1])
+        grad = -jac_t @ np.array(_residuals(r, d, *fixed))
         normal_eq = jac_t @ jac_t.T
         diag = np.diag(normal_eq).copy()
         # damp until a trial improves on the trial before it (steps accumulate, as OpenSim's)
@@ -71,10 +71,9 @@ def tangent_point(
             if not ssq >= ssq_old:
                 break
             normal_eq[np.diag_indices(4)] = diag * (1.0 + damping)
-            step = scale * (np.linalg.inv(normal_eq) @ grad) / 16.0
-            r += step[:3]
-            d += step[3]
-            ssq_old, ssq = ssq, _residual_sq(r, d, end_point, centre, abc, normal, offset)
+            step = (scale * (np.linalg.inv(normal_eq) @ grad) / 16.0).tolist()
+            r, d = add(r, step[:3]), d + step[3]
+            ssq_old, ssq = ssq, _residual_sq(r, d, *fixed)
             damping *= 4.0
         damping /= 8.0
         # then keep stepping, doubling, while it improves; undo the last
@@ -83,35 +82,49 @@ def tangent_point(
             if not ssq <= ssq_old:
                 break
             factor *= 2.0
-            r += step[:3] * factor
-            d += step[3] * factor
-            ssq_old, ssq = ssq, _residual_sq(r, d, end_point, centre, abc, normal, offset)
-        r -= step[:3] * factor
-        d -= step[3] * factor
-        ssq = _residual_sq(r, d, end_point, centre, abc, normal, offset)
+            r, d = along(r, factor, step), d + step[3] * factor
+            ssq_old, ssq = ssq, _residual_sq(r, d, *fixed)
+        r, d = along(r, -factor, step), d - step[3] * factor
+        ssq = _residual_sq(r, d, *fixed)
         ssq_old = ssq
-    return r
+    return array(r)
+
+
+def _jacobian_t(r, end_point, centre, inv_a2, normal) -> np.ndarray:
+    """(4, 4) transposed Jacobian of the residuals; rows: the unknowns (r, d), columns: the
+    four residuals."""
+    rows = [
+        [
+            normal[i],
+            2.0 * (r[i] - centre[i]) * inv_a2[i],
+            2.0 * (2.0 * r[i] - centre[i]) * inv_a2[i],
+            2.0 * end_point[i] * inv_a2[i],
+        ]
+        for i in range(3)
+    ]
+    return np.array([*rows, [0.0, 0.0, 1.0, 1.0]])
 
 
 def _step_scale(end_point, r, centre) -> float:
     """OpenSim's step scale: ``1 - cos^100`` of the angle at the end point between the
     directions to r and to the centre, when that cosine exceeds 0.1."""
-    to_r, _ = unit(end_point - r)
-    to_centre, _ = unit(end_point - centre)
+    to_r, _ = unit3(sub(end_point, r))
+    to_centre, _ = unit3(sub(end_point, centre))
     c = dot(to_r, to_centre)
     return 1.0 - c**100 if c > 0.1 else 1.0
 
 
-def _residuals(r, d, end_point, centre, abc, normal, offset) -> np.ndarray:
+def _residuals(r, d, end_point, centre, abc, normal, offset) -> tuple[float, ...]:
     """(in the plane, on the ellipsoid, tangent plane n.x + d through r, ... through the end)."""
-    n = 2.0 * (r - centre) / (abc * abc)
-    on = -1.0 + float(np.sum(((r - centre) / abc) ** 2))
-    return np.array([dot(normal, r) + offset, on, dot(n, r) + d, dot(n, end_point) + d])
+    n = tuple(2.0 * (r[i] - centre[i]) / (abc[i] * abc[i]) for i in range(3))
+    q = [(r[i] - centre[i]) / abc[i] for i in range(3)]
+    on = -1.0 + (q[0] * q[0] + q[1] * q[1] + q[2] * q[2])
+    return (dot(normal, r) + offset, on, dot(n, r) + d, dot(n, end_point) + d)
 
 
 def _residual_sq(r, d, end_point, centre, abc, normal, offset) -> float:
     e = _residuals(r, d, end_point, centre, abc, normal, offset)
-    return float(e[0] ** 2 + e[1] ** 2 + e[2] ** 2 + e[3] ** 2)
+    return e[0] ** 2 + e[1] ** 2 + e[2] ** 2 + e[3] ** 2
 
 
 def surface_path(
