@@ -31,6 +31,7 @@ from .triples import (
     along,
     array,
     closest_point_on_line,
+    closest_point_on_z_line,
     closest_points_of_lines,
     cross,
     distance_sq_point_to_line,
@@ -138,7 +139,7 @@ class _Candidates:
 
 
 def _tangent_candidates(p: Triple, radius_m: float) -> _Candidates:
-    on_axis, _ = closest_point_on_line(p, AXIS_POINT, AXIS)
+    on_axis = closest_point_on_z_line(p, AXIS_POINT)
     out, dist = unit(sub(p, on_axis))
     to_foot = radius_m * (radius_m / dist)  # R sin(theta): from the axis to the chord's foot
     foot = along(on_axis, to_foot, out)
@@ -198,7 +199,7 @@ def _apex(p1, p2, c1: _Candidates, c2: _Candidates, radius_m: float, far_side: b
     it in the ratio of the end points' distances from the axis."""
     t = c1.distance / (c1.distance + c2.distance)
     mid = along(p1, t, sub(p2, p1))
-    axis_pt, _ = closest_point_on_line(mid, AXIS_POINT, AXIS)
+    axis_pt = closest_point_on_z_line(mid, AXIS_POINT)
     l1, _ = unit(sub(p1, axis_pt))
     l2, _ = unit(sub(p2, axis_pt))
     normal, _ = unit(unit_or_nan(cross(l1, l2)))
@@ -263,8 +264,8 @@ def _spiral(p1, p2, r1, r2, radius_m, long_wrap, refine, status) -> SurfaceWrap:
 def _helix(r1, r2, radius_m, long_wrap):
     """(angle about the axis, axial rise, length) of the helix from r1 to r2; the long way
     the angle is 2 pi - theta (OpenSim's, also when theta < 0)."""
-    f1, _ = closest_point_on_line(r1, AXIS_POINT, AXIS)
-    f2, _ = closest_point_on_line(r2, AXIS_POINT, AXIS)
+    f1 = closest_point_on_z_line(r1, AXIS_POINT)
+    f2 = closest_point_on_z_line(r2, AXIS_POINT)
     dz = dot(sub(f2, f1), AXIS)
     u, v = sub(r1, f1), sub(r2, f2)
     theta = math.atan2(dot(cross(u, v), AXIS), dot(u, v))
@@ -289,7 +290,7 @@ def _refine_tangent(p: Triple, r: Triple, w: Triple) -> Triple | None:
     rw, _ = unit(sub(w, r))
     if not abs(acos(dot(pr, AXIS)) - acos(dot(rw, AXIS))) > TANGENCY_TOLERANCE_RAD:
         return None
-    p_foot, _ = closest_point_on_line(p, r, AXIS)
-    w_foot, _ = closest_point_on_line(w, r, AXIS)
+    p_foot = closest_point_on_z_line(p, r)
+    w_foot = closest_point_on_z_line(w, r)
     _, _, crossing, _ = closest_points_of_lines(p, w, p_foot, w_foot)
     return along(r, 1.5, sub(crossing, r))

@@ -31,6 +31,7 @@ MAX_DAMPING_STEPS = 1000
 #: a chord this short (m, unscaled) is taken as the path on the surface
 SHORT_CHORD_M = 0.001
 MAX_PIECES = 499
+_DIAGONAL = np.diag_indices(4)
 
 
 def tangent_point(
@@ -70,7 +71,7 @@ def tangent_point(
         for _ in range(MAX_DAMPING_STEPS):
             if not ssq >= ssq_old:
                 break
-            normal_eq[np.diag_indices(4)] = diag * (1.0 + damping)
+            normal_eq[_DIAGONAL] = diag * (1.0 + damping)
             step = (scale * (np.linalg.inv(normal_eq) @ grad) / 16.0).tolist()
             r, d = add(r, step[:3]), d + step[3]
             ssq_old, ssq = ssq, _residual_sq(r, d, *fixed)
@@ -115,16 +116,23 @@ def _step_scale(end_point, r, centre) -> float:
 
 
 def _residuals(r, d, end_point, centre, abc, normal, offset) -> tuple[float, ...]:
-    """(in the plane, on the ellipsoid, tangent plane n.x + d through r, ... through the end)."""
-    n = tuple(2.0 * (r[i] - centre[i]) / (abc[i] * abc[i]) for i in range(3))
-    q = [(r[i] - centre[i]) / abc[i] for i in range(3)]
-    on = -1.0 + (q[0] * q[0] + q[1] * q[1] + q[2] * q[2])
-    return (dot(normal, r) + offset, on, dot(n, r) + d, dot(n, end_point) + d)
+    """(in the plane, on the ellipsoid, tangent plane n.x + d through r, ... through the end),
+    written out on floats (numpy's operations, in its order)."""
+    x, y, z = r[0] - centre[0], r[1] - centre[1], r[2] - centre[2]
+    a, b, c = abc
+    n0, n1, n2 = 2.0 * x / (a * a), 2.0 * y / (b * b), 2.0 * z / (c * c)
+    qx, qy, qz = x / a, y / b, z / c
+    return (
+        normal[0] * r[0] + normal[1] * r[1] + normal[2] * r[2] + offset,
+        -1.0 + (qx * qx + qy * qy + qz * qz),
+        n0 * r[0] + n1 * r[1] + n2 * r[2] + d,
+        n0 * end_point[0] + n1 * end_point[1] + n2 * end_point[2] + d,
+    )
 
 
 def _residual_sq(r, d, end_point, centre, abc, normal, offset) -> float:
-    e = _residuals(r, d, end_point, centre, abc, normal, offset)
-    return e[0] ** 2 + e[1] ** 2 + e[2] ** 2 + e[3] ** 2
+    e0, e1, e2, e3 = _residuals(r, d, end_point, centre, abc, normal, offset)
+    return e0**2 + e1**2 + e2**2 + e3**2
 
 
 def surface_path(

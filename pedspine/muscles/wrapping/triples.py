@@ -85,6 +85,19 @@ def closest_point_on_line(point: Triple, line_point: Triple, direction: Triple):
     return along(line_point, t, v2), (t / mag2 if mag2 != 0.0 else math.nan)
 
 
+def closest_point_on_z_line(point: Triple, line_point: Triple) -> Triple:
+    """``closest_point_on_line(point, line_point, (0, 0, 1))[0]``, the same operations written
+    out (the direction's unit vector is itself)."""
+    d0, d1, d2 = point[0] - line_point[0], point[1] - line_point[1], point[2] - line_point[2]
+    mag = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    if mag >= EPS:
+        inv = 1.0 / mag
+        t = ((d0 * inv) * 0.0 + (d1 * inv) * 0.0 + (d2 * inv) * 1.0) * mag
+    else:
+        t = (0.0 * 0.0 + 0.0 * 0.0 + 0.0 * 1.0) * mag
+    return (line_point[0] + t * 0.0, line_point[1] + t * 0.0, line_point[2] + t * 1.0)
+
+
 def distance_sq_point_to_line(point: Triple, line_point: Triple, direction: Triple) -> float:
     """Squared distance from a point to a line (``direction`` of any nonzero length)."""
     d = sub(line_point, point)
