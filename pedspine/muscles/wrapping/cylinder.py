@@ -286,11 +286,18 @@ def _refine_tangent(p: Triple, r: Triple, w: Triple) -> Triple | None:
     """Tangent point r slid along the axis when the line p -> r and the helix's first piece
     r -> w meet the axis at angles more than the tolerance apart: to 1.5 times the way
     towards where the line p -> w crosses r's surface line. None if not moved."""
-    pr, _ = unit(sub(r, p))
-    rw, _ = unit(sub(w, r))
-    if not abs(acos(dot(pr, AXIS)) - acos(dot(rw, AXIS))) > TANGENCY_TOLERANCE_RAD:
+    pr, _ = unit((r[0] - p[0], r[1] - p[1], r[2] - p[2]))
+    rw, _ = unit((w[0] - r[0], w[1] - r[1], w[2] - r[2]))
+    # (the dot products with AXIS, written out)
+    pr_axial = pr[0] * 0.0 + pr[1] * 0.0 + pr[2] * 1.0
+    rw_axial = rw[0] * 0.0 + rw[1] * 0.0 + rw[2] * 1.0
+    if not abs(acos(pr_axial) - acos(rw_axial)) > TANGENCY_TOLERANCE_RAD:
         return None
     p_foot = closest_point_on_z_line(p, r)
     w_foot = closest_point_on_z_line(w, r)
     _, _, crossing, _ = closest_points_of_lines(p, w, p_foot, w_foot)
-    return along(r, 1.5, sub(crossing, r))
+    return (
+        r[0] + 1.5 * (crossing[0] - r[0]),
+        r[1] + 1.5 * (crossing[1] - r[1]),
+        r[2] + 1.5 * (crossing[2] - r[2]),
+    )

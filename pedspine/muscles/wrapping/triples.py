@@ -63,10 +63,11 @@ def norm(v: Triple) -> float:
 
 def unit(v: Triple) -> tuple[Triple, float]:
     """(v / |v|, |v|) as ``v * (1 / |v|)``; the zero vector when |v| < machine epsilon."""
-    mag = norm(v)
+    x, y, z = v
+    mag = math.sqrt(x * x + y * y + z * z)
     if mag >= EPS:
         inv = 1.0 / mag
-        return (v[0] * inv, v[1] * inv, v[2] * inv), mag
+        return (x * inv, y * inv, z * inv), mag
     return ZERO3, mag
 
 
@@ -109,17 +110,21 @@ def distance_sq_point_to_line(point: Triple, line_point: Triple, direction: Trip
 
 def closest_points_of_lines(p1: Triple, p2: Triple, p3: Triple, p4: Triple):
     """Closest points of the lines p1->p2 and p3->p4: (point on the first, its parameter,
-    point on the second, its parameter); NaN when the lines are parallel."""
-    vec1, mag1 = unit(sub(p2, p1))
-    vec2, mag2 = unit(sub(p4, p3))
-    c = cross(vec1, vec2)
-    denom = dot(c, c)
+    point on the second, its parameter); NaN when the lines are parallel. Written out (the
+    hot path of the cylinder's refinement): :func:`unit`, :func:`cross` and :func:`dot`'s
+    operations in their order."""
+    (a0, a1, a2), mag1 = unit((p2[0] - p1[0], p2[1] - p1[1], p2[2] - p1[2]))
+    (b0, b1, b2), mag2 = unit((p4[0] - p3[0], p4[1] - p3[1], p4[2] - p3[2]))
+    c0, c1, c2 = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+    denom = c0 * c0 + c1 * c1 + c2 * c2
     if abs(denom) <= ROUNDOFF:
         return NAN3, math.nan, NAN3, math.nan
-    d = sub(p3, p1)
-    t = dot(d, cross(vec1, c)) / denom
-    s = dot(d, cross(vec2, c)) / denom
-    return along(p1, s, vec1), s / mag1, along(p3, t, vec2), t / mag2
+    d0, d1, d2 = p3[0] - p1[0], p3[1] - p1[1], p3[2] - p1[2]
+    t = (d0 * (a1 * c2 - a2 * c1) + d1 * (a2 * c0 - a0 * c2) + d2 * (a0 * c1 - a1 * c0)) / denom
+    s = (d0 * (b1 * c2 - b2 * c1) + d1 * (b2 * c0 - b0 * c2) + d2 * (b0 * c1 - b1 * c0)) / denom
+    on_first = (p1[0] + s * a0, p1[1] + s * a1, p1[2] + s * a2)
+    on_second = (p3[0] + t * b0, p3[1] + t * b1, p3[2] + t * b2)
+    return on_first, s / mag1, on_second, t / mag2
 
 
 def segment_plane_intersection(pt1: Triple, pt2: Triple, normal: Triple, d: float):
