@@ -143,6 +143,8 @@ class _Work:
         self.state: list[SurfaceWrap | None] = [None] * len(wraps)
         self.reported_at: dict[tuple[int, int], np.ndarray] = {}
         self.converged = True
+        self.single = len(wraps) == 1
+        self.wrapped: dict[tuple[int, bytes, bytes], SurfaceWrap] = {}
 
     def position(self, node) -> np.ndarray:
         """Where the point is (a tangent point: where its wrap last put it)."""
@@ -159,6 +161,17 @@ class _Work:
         if node not in self.reported_at:
             self.reported_at[node] = self.position(node)
         return self.reported_at[node]
+
+    def wrap(self, w: int, pa: np.ndarray, pb: np.ndarray) -> SurfaceWrap:
+        """Wrap ``w`` over the segment pa -> pb (:func:`~.segment.wrap_segment`), computed once
+        per pose for each (wrap, bitwise-equal ends): the later passes over several wraps try
+        many of the same segments again."""
+        key = (w, pa.tobytes(), pb.tobytes())
+        found = self.wrapped.get(key)
+        if found is None:
+            found = wrap_segment(self.wraps[w], self.placements[w], pa, pb, single_wrap=self.single)
+            self.wrapped[key] = found
+        return found
 
     def same_surface(self, a, b) -> bool:
         return (
@@ -220,13 +233,12 @@ class _Work:
         records: the last segment's, or the mandatory one's)."""
         best, at, least = None, -1, math.inf
         status = WrapStatus.NO_WRAP
-        single = len(self.wraps) == 1
         for a in range(span[0], span[1]):
             na, nb = self.nodes[a], self.nodes[a + 1]
             if self.same_surface(na, nb):
                 continue
             pa, pb = self.position(na), self.position(nb)
-            result = wrap_segment(self.wraps[w], self.placements[w], pa, pb, single_wrap=single)
+            result = self.wrap(w, pa, pb)
             status = result.status
             if status == WrapStatus.MANDATORY:
                 return result, a + 1, status
