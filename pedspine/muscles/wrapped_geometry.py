@@ -92,15 +92,22 @@ def wrapped_forces(
     ]
     path = wrapped_path(points_m, muscle.links, active, muscle.wraps, placements)
     forces = point_forces_per_tension(path)
-    node_body = np.where(
-        path.point_index >= 0,
-        body_of[np.maximum(path.point_index, 0)],
-        muscle.surface_bodies[np.maximum(path.wrap_index, 0)],
-    )
+    node_body = _node_bodies(path, body_of.tolist(), muscle.surface_bodies.tolist())
     on_points = np.zeros_like(points_m)
     is_point = path.point_index >= 0
     on_points[path.point_index[is_point]] = forces[is_point]
-    bodies, which = np.unique(node_body, return_inverse=True)
+    bodies = sorted(set(node_body))
+    row = {b: i for i, b in enumerate(bodies)}
     body_wrenches = np.zeros((len(bodies), 6))
-    np.add.at(body_wrenches, which, wrenches(path.points_m, forces))
-    return WrappedForces(path, on_points, bodies, body_wrenches)
+    for b, wrench in zip(node_body, wrenches(path.points_m, forces), strict=True):
+        body_wrenches[row[b]] += wrench  # node by node, in path order (np.add.at's sums)
+    return WrappedForces(path, on_points, np.array(bodies, dtype=int), body_wrenches)
+
+
+def _node_bodies(path: WrappedPath, body_of: list[int], surface_bodies: list[int]) -> list[int]:
+    """The body (frame body arrays) of each point of the path: a path point's own, a tangent
+    point its surface's."""
+    return [
+        body_of[k] if k >= 0 else surface_bodies[w]
+        for k, w in zip(path.point_index.tolist(), path.wrap_index.tolist(), strict=True)
+    ]
