@@ -263,12 +263,15 @@ def _spiral(p1, p2, r1, r2, radius_m, long_wrap, refine, status) -> SurfaceWrap:
 
 def _helix(r1, r2, radius_m, long_wrap):
     """(angle about the axis, axial rise, length) of the helix from r1 to r2; the long way
-    the angle is 2 pi - theta (OpenSim's, also when theta < 0)."""
+    the angle is 2 pi - theta (OpenSim's, also when theta < 0). The products with AXIS and
+    the cross product written out (the refinement's hot path)."""
     f1 = closest_point_on_z_line(r1, AXIS_POINT)
     f2 = closest_point_on_z_line(r2, AXIS_POINT)
-    dz = dot(sub(f2, f1), AXIS)
-    u, v = sub(r1, f1), sub(r2, f2)
-    theta = math.atan2(dot(cross(u, v), AXIS), dot(u, v))
+    dz = (f2[0] - f1[0]) * 0.0 + (f2[1] - f1[1]) * 0.0 + (f2[2] - f1[2]) * 1.0
+    u0, u1, u2 = r1[0] - f1[0], r1[1] - f1[1], r1[2] - f1[2]
+    v0, v1, v2 = r2[0] - f2[0], r2[1] - f2[1], r2[2] - f2[2]
+    axial = (u1 * v2 - u2 * v1) * 0.0 + (u2 * v0 - u0 * v2) * 0.0 + (u0 * v1 - u1 * v0) * 1.0
+    theta = math.atan2(axial, u0 * v0 + u1 * v1 + u2 * v2)
     if long_wrap:
         theta = 2.0 * math.pi - theta
     x = radius_m * theta
