@@ -32,6 +32,7 @@ import numpy as np
 from ...exceptions import InvalidValueError
 from .segment import PathWrap, wrap_segment
 from .surface import SurfaceWrap, WrapStatus
+from .triples import NAN3
 
 MAX_PASSES = 8
 #: passes stop when the length changes by less than this (m)
@@ -207,6 +208,8 @@ class _Work:
                     self.state[w] = best
                     self.converged &= best.converged
                     self.nodes[at:at] = [(w, 0), (w, 1)]
+            if n < 2:
+                return  # one wrap, one pass (:meth:`result` reads the same length)
             length = float(np.sum(self.segment_lengths()[0]))
             if abs(length - last_length) < LENGTH_CHANGE_M:
                 break
@@ -256,7 +259,7 @@ class _Work:
     def segment_lengths(self) -> tuple[np.ndarray, np.ndarray]:
         """(lengths, on_surface) of the path's segments, as OpenSim's length reads them (it
         asks every point of the path for its position)."""
-        at = [self.reported(n) for n in self.nodes]
+        at = [self.reported(n).tolist() for n in self.nodes]
         lengths, arcs = [], []
         for k, (a, b) in enumerate(itertools.pairwise(self.nodes)):
             arc = self.same_surface(a, b)
@@ -284,9 +287,11 @@ class _Work:
         )
 
 
-def _dist(a: np.ndarray, b: np.ndarray) -> float:
-    d = a - b
-    return math.sqrt(float(d @ d))
+def _dist(a: list[float], b: list[float]) -> float:
+    """|a - b| of two 3-vectors as floats (numpy's ``sqrt(d @ d)`` bit for bit: its dot of
+    three sums the products in order)."""
+    d0, d1, d2 = a[0] - b[0], a[1] - b[1], a[2] - b[2]
+    return math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
 
 
 def point_forces_per_tension(path: WrappedPath) -> np.ndarray:
@@ -297,17 +302,21 @@ def point_forces_per_tension(path: WrappedPath) -> np.ndarray:
     straight segments that leave the surface. The directions are those between the points
     OpenSim reports (:attr:`WrappedPath.reported_points_m`); two points closer than
     ``COINCIDENT_M`` give NaN (OpenSim's)."""
-    forces = np.zeros_like(path.points_m)
-    at = path.reported_points_m
-    for i in range(len(path.on_surface)):
-        if path.on_surface[i] or path.bodies[i] == path.bodies[i + 1]:
+    at = path.reported_points_m.tolist()
+    forces = [[0.0, 0.0, 0.0] for _ in at]
+    on_surface, bodies = path.on_surface.tolist(), path.bodies
+    for i in range(len(on_surface)):
+        if on_surface[i] or bodies[i] == bodies[i + 1]:
             continue
-        d = at[i + 1] - at[i]
-        mag = math.sqrt(float(d @ d))
-        u = d / mag if mag >= COINCIDENT_M else np.full(3, math.nan)
-        forces[i] += u
-        forces[i + 1] -= u
-    return forces
+        a, b = at[i], at[i + 1]
+        d = (b[0] - a[0], b[1] - a[1], b[2] - a[2])
+        mag = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+        u = (d[0] / mag, d[1] / mag, d[2] / mag) if mag >= COINCIDENT_M else NAN3
+        fa, fb = forces[i], forces[i + 1]
+        for k in range(3):
+            fa[k] += u[k]
+            fb[k] -= u[k]
+    return np.array(forces, dtype=float).reshape(-1, 3)
 
 
 def moment_arms(path: WrappedPath, point_jacobians: np.ndarray) -> np.ndarray:
