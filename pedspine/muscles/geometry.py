@@ -141,7 +141,8 @@ class MuscleGeometry:
         surfaces = [(w.muscle, b) for w in self._wrapping for b in w.surface_bodies.tolist()]
         self._pairs = sorted(set(keys) | set(surfaces))
         index = {p: i for i, p in enumerate(self._pairs)}
-        # per wrapping muscle: the pair row of each body (-1: not one of its bodies)
+        # per wrapping muscle: the pair row of each body (-1: not one of its bodies), and its
+        # own rows
         n_bodies = len(self.model.kinematic_layout.body_index)
         self._wrap_pair_rows = []
         for w in self._wrapping:
@@ -149,7 +150,7 @@ class MuscleGeometry:
             for (m, b), i in index.items():
                 if m == w.muscle:
                     rows[b] = i
-            self._wrap_pair_rows.append(rows)
+            self._wrap_pair_rows.append((rows, rows[rows >= 0]))
         n_points = len(keys)
         self._point_to_pair = sp.csr_matrix(
             (np.ones(n_points), ([index[k] for k in keys], np.arange(n_points))),
@@ -336,12 +337,12 @@ class MuscleGeometry:
         spatial forces ``w`` (in place) by their wrapped paths' (:mod:`.wrapped_geometry`)."""
         body_of = self._paths.body_of
         out = {}
-        for wm, rows in zip(self._wrapping, self._wrap_pair_rows, strict=True):
+        for wm, (rows, own) in zip(self._wrapping, self._wrap_pair_rows, strict=True):
             s = wm.points
             f = wrapped_forces(frame, wm, points[s], active[s], body_of[s])
             lengths[wm.muscle] = f.path.length_m
             c[s] = -f.path_point_forces
-            w[rows[rows >= 0]] = 0.0
+            w[own] = 0.0
             w[rows[f.bodies]] = -f.body_wrenches
             out[wm.muscle] = f.path
         return out

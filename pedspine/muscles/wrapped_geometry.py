@@ -97,10 +97,12 @@ def wrapped_forces(
     is_point = path.point_index >= 0
     on_points[path.point_index[is_point]] = forces[is_point]
     bodies = sorted(set(node_body))
-    row = {b: i for i, b in enumerate(bodies)}
-    body_wrenches = np.zeros((len(bodies), 6))
-    for b, wrench in zip(node_body, wrenches(path.points_m, forces), strict=True):
-        body_wrenches[row[b]] += wrench  # node by node, in path order (np.add.at's sums)
+    sums = {b: [0.0] * 6 for b in bodies}
+    for b, wrench in zip(node_body, wrenches(path.points_m, forces).tolist(), strict=True):
+        acc = sums[b]  # node by node, in path order (np.add.at's sums)
+        for k in range(6):
+            acc[k] += wrench[k]
+    body_wrenches = np.array([sums[b] for b in bodies], dtype=float).reshape(-1, 6)
     return WrappedForces(path, on_points, np.array(bodies, dtype=int), body_wrenches)
 
 
