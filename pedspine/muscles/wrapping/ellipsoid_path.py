@@ -31,7 +31,6 @@ MAX_DAMPING_STEPS = 1000
 #: a chord this short (m, unscaled) is taken as the path on the surface
 SHORT_CHORD_M = 0.001
 MAX_PIECES = 499
-_DIAGONAL = np.diag_indices(4)
 
 
 def tangent_point(
@@ -66,12 +65,13 @@ def tangent_point(
         scale = _step_scale(fixed[0], r, fixed[1])
         grad = -jac_t @ np.array(_residuals(r, d, *fixed))
         normal_eq = jac_t @ jac_t.T
-        diag = np.diag(normal_eq).copy()
+        diagonal = normal_eq.ravel()[::5]  # a view of its diagonal
+        diag = diagonal.copy()
         # damp until a trial improves on the trial before it (steps accumulate, as OpenSim's)
         for _ in range(MAX_DAMPING_STEPS):
             if not ssq >= ssq_old:
                 break
-            normal_eq[_DIAGONAL] = diag * (1.0 + damping)
+            diagonal[:] = diag * (1.0 + damping)
             step = (scale * (np.linalg.inv(normal_eq) @ grad) / 16.0).tolist()
             r, d = add(r, step[:3]), d + step[3]
             ssq_old, ssq = ssq, _residual_sq(r, d, *fixed)
@@ -94,16 +94,15 @@ def tangent_point(
 def _jacobian_t(r, end_point, centre, inv_a2, normal) -> np.ndarray:
     """(4, 4) transposed Jacobian of the residuals; rows: the unknowns (r, d), columns: the
     four residuals."""
-    rows = [
+    (r0, r1, r2), (e0, e1, e2), (c0, c1, c2), (i0, i1, i2) = r, end_point, centre, inv_a2
+    return np.array(
         [
-            normal[i],
-            2.0 * (r[i] - centre[i]) * inv_a2[i],
-            2.0 * (2.0 * r[i] - centre[i]) * inv_a2[i],
-            2.0 * end_point[i] * inv_a2[i],
+            [normal[0], 2.0 * (r0 - c0) * i0, 2.0 * (2.0 * r0 - c0) * i0, 2.0 * e0 * i0],
+            [normal[1], 2.0 * (r1 - c1) * i1, 2.0 * (2.0 * r1 - c1) * i1, 2.0 * e1 * i1],
+            [normal[2], 2.0 * (r2 - c2) * i2, 2.0 * (2.0 * r2 - c2) * i2, 2.0 * e2 * i2],
+            [0.0, 0.0, 1.0, 1.0],
         ]
-        for i in range(3)
-    ]
-    return np.array([*rows, [0.0, 0.0, 1.0, 1.0]])
+    )
 
 
 def _step_scale(end_point, r, centre) -> float:
