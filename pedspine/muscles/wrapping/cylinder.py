@@ -45,7 +45,7 @@ from .triples import (
     unit,
     unit_or_nan,
 )
-from .vectors import acos, sign, sqrt
+from .vectors import EPS, acos, sign, sqrt
 
 AXIS_POINT = (0.0, 0.0, -1.0)
 AXIS = (0.0, 0.0, 1.0)
@@ -289,12 +289,7 @@ def _refine_tangent(p: Triple, r: Triple, w: Triple) -> Triple | None:
     """Tangent point r slid along the axis when the line p -> r and the helix's first piece
     r -> w meet the axis at angles more than the tolerance apart: to 1.5 times the way
     towards where the line p -> w crosses r's surface line. None if not moved."""
-    pr, _ = unit((r[0] - p[0], r[1] - p[1], r[2] - p[2]))
-    rw, _ = unit((w[0] - r[0], w[1] - r[1], w[2] - r[2]))
-    # (the dot products with AXIS, written out)
-    pr_axial = pr[0] * 0.0 + pr[1] * 0.0 + pr[2] * 1.0
-    rw_axial = rw[0] * 0.0 + rw[1] * 0.0 + rw[2] * 1.0
-    if not abs(acos(pr_axial) - acos(rw_axial)) > TANGENCY_TOLERANCE_RAD:
+    if not abs(acos(_axial_cosine(p, r)) - acos(_axial_cosine(r, w))) > TANGENCY_TOLERANCE_RAD:
         return None
     p_foot = closest_point_on_z_line(p, r)
     w_foot = closest_point_on_z_line(w, r)
@@ -304,3 +299,13 @@ def _refine_tangent(p: Triple, r: Triple, w: Triple) -> Triple | None:
         r[1] + 1.5 * (crossing[1] - r[1]),
         r[2] + 1.5 * (crossing[2] - r[2]),
     )
+
+
+def _axial_cosine(a: Triple, b: Triple) -> float:
+    """``dot(unit(b - a), AXIS)`` written out (:func:`~.triples.unit`'s operations)."""
+    d0, d1, d2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+    mag = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    if mag >= EPS:
+        inv = 1.0 / mag
+        return (d0 * inv) * 0.0 + (d1 * inv) * 0.0 + (d2 * inv) * 1.0
+    return 0.0 * 0.0 + 0.0 * 0.0 + 0.0 * 1.0
