@@ -113,9 +113,10 @@ def wrapped_path(
     """
     points_m = np.asarray(points_m, dtype=float)
     _check_ranges(wraps, len(points_m))
+    active = np.asarray(active, dtype=bool).tolist()  # indexed point by point below
     work = _Work(points_m, wraps, placements, [(-1, i) for i in range(len(points_m)) if active[i]])
     if wraps:
-        work.apply(np.asarray(active, dtype=bool))
+        work.apply(active)
     return work.result(bodies)
 
 
@@ -187,7 +188,7 @@ class _Work:
                 del self.nodes[j : j + 2]
                 return
 
-    def apply(self, active: np.ndarray) -> None:
+    def apply(self, active: list[bool]) -> None:
         """OpenSim's passes over the wraps (module docstring)."""
         n = len(self.wraps)
         order = list(range(n))
