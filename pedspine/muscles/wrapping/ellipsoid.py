@@ -31,6 +31,8 @@ import numpy as np
 from .ellipsoid_path import surface_path, tangent_point
 from .ellipsoid_projection import closest_point, closest_points
 from .surface import ALL_SIDES, INSIDE, NO_WRAP, Quadrant, SurfaceWrap, WrapStatus
+from .triples import Triple, along, array, sub, triple
+from .triples import unit as unit3
 from .vectors import cross, dot, sign, unit
 
 #: below this |cos| of the segment to its most parallel axis the plane is 100 % the fan's
@@ -52,19 +54,20 @@ def wrap_ellipsoid(
 ) -> SurfaceWrap:
     """Wrap the segment p1 -> p2 (surface frame, m) over the ellipsoid of ``semi_axes_m``;
     ``method``: the PathWrap's "hybrid", "midpoint" or "axial"."""
-    dims = np.asarray(semi_axes_m, dtype=float)
-    scale = 3.0 / float(dims.sum())
-    q1, q2, abc = p1 * scale, p2 * scale, dims * scale
-    centre = np.zeros(3)
-    e1 = float(np.sum((q1 / abc) ** 2)) - 1.0
-    e2 = float(np.sum((q2 / abc) ** 2)) - 1.0
+    # the tests that reject most segments on floats (:mod:`.triples`, numpy's operations)
+    dims = triple(semi_axes_m)
+    scale = 3.0 / (dims[0] + dims[1] + dims[2])
+    t1, t2, abc_t = _scaled(scale, p1), _scaled(scale, p2), _scaled(scale, dims)
+    e1, e2 = _excess(t1, abc_t), _excess(t2, abc_t)
     if e1 < -1e-4 or e2 < -1e-4:
         return INSIDE
-    if abs(dot(unit(q1)[0], unit(q2)[0]) - 1.0) < 1e-4:
+    if abs(dot(unit3(t1)[0], unit3(t2)[0]) - 1.0) < 1e-4:
         return NO_WRAP
-    crossings = _crossings(q1, q2, abc)
+    crossings = _crossings(t1, t2, abc_t)
     if crossings is None:
         return NO_WRAP
+    q1, q2, abc = array(t1), array(t2), array(abc_t)
+    centre = np.zeros(3)
     c1, fan_weight, t_axis = _plane_point(q1, q2, abc, *crossings, method)
     start1 = start2 = c1  # the tangent iterations start at c1 ...
     if method == "axial" and not 0.0 < t_axis < 1.0:
@@ -81,11 +84,23 @@ def wrap_ellipsoid(
     return SurfaceWrap(WrapStatus.MANDATORY, r1 / scale, r2 / scale, length / scale, pts / scale)
 
 
-def _crossings(q1, q2, abc):
-    """(entry near p1, exit near p2) where the segment crosses the ellipsoid, both strictly
-    inside the segment; None otherwise."""
-    d = q1 - q2
-    f1, f2 = d / abc, q2 / abc
+def _scaled(s: float, v) -> Triple:
+    """s * v of a 3-vector (array or tuple) as floats."""
+    return (float(v[0]) * s, float(v[1]) * s, float(v[2]) * s)
+
+
+def _excess(q: Triple, abc: Triple) -> float:
+    """``sum((q / abc)^2) - 1``: how far outside the (scaled) ellipsoid q lies."""
+    x, y, z = q[0] / abc[0], q[1] / abc[1], q[2] / abc[2]
+    return (x * x + y * y + z * z) - 1.0
+
+
+def _crossings(q1: Triple, q2: Triple, abc: Triple):
+    """(entry near p1, exit near p2) (numpy arrays) where the segment crosses the ellipsoid,
+    both strictly inside the segment; None otherwise."""
+    d = sub(q1, q2)
+    f1 = (d[0] / abc[0], d[1] / abc[1], d[2] / abc[2])
+    f2 = (q2[0] / abc[0], q2[1] / abc[1], q2[2] / abc[2])
     qa, qb, qc = dot(f1, f1), 2.0 * dot(f1, f2), dot(f2, f2) - 1.0
     disc = qb * qb - 4.0 * qa * qc
     if disc < 0.0:
@@ -94,7 +109,7 @@ def _crossings(q1, q2, abc):
     l1, l2 = (-qb + root) / (2.0 * qa), (-qb - root) / (2.0 * qa)
     if not (0.0 < l1 < 1.0) or not (0.0 < l2 < 1.0):
         return None
-    return q2 + l1 * d, q2 + l2 * d
+    return array(along(q2, l1, d)), array(along(q2, l2, d))
 
 
 def _plane_point(q1, q2, abc, x1, x2, method: str):
