@@ -92,15 +92,24 @@ def wrapped_forces(
     ]
     path = wrapped_path(points_m, muscle.links, active, muscle.wraps, placements)
     forces = point_forces_per_tension(path)
-    node_body = np.where(
-        path.point_index >= 0,
-        body_of[np.maximum(path.point_index, 0)],
-        muscle.surface_bodies[np.maximum(path.wrap_index, 0)],
-    )
+    node_body = _node_bodies(path, body_of.tolist(), muscle.surface_bodies.tolist())
     on_points = np.zeros_like(points_m)
     is_point = path.point_index >= 0
     on_points[path.point_index[is_point]] = forces[is_point]
-    bodies, which = np.unique(node_body, return_inverse=True)
-    body_wrenches = np.zeros((len(bodies), 6))
-    np.add.at(body_wrenches, which, wrenches(path.points_m, forces))
-    return WrappedForces(path, on_points, bodies, body_wrenches)
+    bodies = sorted(set(node_body))
+    sums = {b: [0.0] * 6 for b in bodies}
+    for b, wrench in zip(node_body, wrenches(path.points_m, forces).tolist(), strict=True):
+        acc = sums[b]  # node by node, in path order (np.add.at's sums)
+        for k in range(6):
+            acc[k] += wrench[k]
+    body_wrenches = np.array([sums[b] for b in bodies], dtype=float).reshape(-1, 6)
+    return WrappedForces(path, on_points, np.array(bodies, dtype=int), body_wrenches)
+
+
+def _node_bodies(path: WrappedPath, body_of: list[int], surface_bodies: list[int]) -> list[int]:
+    """The body (frame body arrays) of each point of the path: a path point's own, a tangent
+    point its surface's."""
+    return [
+        body_of[k] if k >= 0 else surface_bodies[w]
+        for k, w in zip(path.point_index.tolist(), path.wrap_index.tolist(), strict=True)
+    ]
