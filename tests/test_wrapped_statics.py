@@ -9,8 +9,8 @@ bodies at the tangent points, so inverse dynamics and the intervertebral loads s
   equal OpenSim 4.6's joint reactions (``Joint.calcReactionOnChildExpressedInGround``, the
   muscles' tensions set by ``overrideActuation``, no other actuator, the accelerations OpenSim's
   forward dynamics gives them) within 1e-6 N and 1e-6 N m;
-* (slow) static optimisation of the cyclist model agrees with OpenSim's StaticOptimization,
-  its wrapping muscles included.
+* static optimisation of the cyclist model agrees with OpenSim's StaticOptimization (its
+  answer stored in tests/data/opensim/ by this module's main), its wrapping muscles included.
 """
 
 from __future__ import annotations
@@ -152,65 +152,125 @@ def test_intervertebral_loads_equal_opensim_joint_reactions(name):
     assert not failures, f"{len(failures)} differences: " + "; ".join(failures[:5])
 
 
-#: poses of the cyclist comparison (degrees): straight, and both legs flexed as on a bicycle
-CYCLIST_POSES_DEG = [
-    {},
-    {
-        "hip_flexion_r": 60,
-        "knee_angle_r": 70,
-        "ankle_angle_r": 10,
-        "hip_flexion_l": 30,
-        "knee_angle_l": 40,
-    },
-]
+#: poses of the cyclist comparison (degrees): straight (40 muscles touch a wrap there). A pose
+#: with both legs flexed as on a bicycle (hip_flexion_r 60, knee_angle_r 70, ankle_angle_r 10,
+#: hip_flexion_l 30, knee_angle_l 40 deg) ran 35 minutes in OpenSim's StaticOptimization on
+#: this machine without finishing (the straight pose: about 5 minutes), so it is not compared
+CYCLIST_POSES_DEG = [{}]
 #: OpenSim agreement bar (as on Gait2354, tests/test_static_optimization.py)
 OPENSIM_ACTIVATION_TOL = 0.02
+#: muscles touching a wrap surface at each compared pose (40 measured): the comparison
+#: must include wrapped paths
+MIN_TOUCHING = 20
+#: OpenSim 4.6's StaticOptimization of the cyclist at CYCLIST_POSES_DEG, stored by
+#: ``python tests/test_wrapped_statics.py`` (OpenSim takes 5 minutes or more per pose on this
+#: machine: too long for every CI run, so the peer's answer is kept with the source's sha256)
+CYCLIST_SO_REFERENCE = (
+    Path(__file__).parent / "data" / "opensim" / "cyclist_static_optimization.json"
+)
 
 
-@requires_opensim
-@pytest.mark.opensim
-@pytest.mark.slow
-def test_cyclist_static_optimization_matches_opensim(tmp_path):
-    """OpenSim 4.6's StaticOptimization on the cyclist model (its knee functions linearised as
-    the importer linearises them, so that the kinematics are exact; muscle physiology on; the
-    same reserves and floor actuators) against pedspine's on the imported model: every
-    activation within 0.02, the 66 wrapping muscles included (before the statics wrapped:
-    max |da| 0.99). About 3 minutes of OpenSim per pose."""
+def cyclist_source_sha256() -> str:
+    import hashlib
+
+    from conftest import source_model
+
+    return hashlib.sha256(source_model("cyclistFullBodyMuscle").read_bytes()).hexdigest()
+
+
+def write_cyclist_so_reference(out: Path = CYCLIST_SO_REFERENCE) -> dict:
+    """Run OpenSim 4.6's StaticOptimization on the cyclist model (its knee functions linearised
+    as the importer linearises them, so that the kinematics are exact; muscle physiology on; the
+    same reserves and floor actuators as pedspine's) and store its activations with what they
+    were computed from (OpenSim's version, the source's sha256, the poses)."""
     import json
 
+    import opensim
     from conftest import source_model
     from test_osim_vs_opensim import linearise
     from test_static_optimization import FLOOR
 
     from pedspine.osim import import_osim
     from pedspine.osim.peer import static_optimization
+
+    with tempfile.TemporaryDirectory(prefix="pedspine-cyclist-so-") as tmp:
+        tmp = Path(tmp)
+        osim = source_model("cyclistFullBodyMuscle")
+        result = import_osim(osim, tmp / "m")
+        model = Model.load(result.sidecar_path)
+        linearised = tmp / "cyclist.linearised.osim"
+        linearise(osim, json.loads(result.report_path.read_text()), linearised)
+        poses = [model.pose(p) for p in CYCLIST_POSES_DEG]
+        theirs, seconds = static_optimization(
+            linearised,
+            [model.coordinate_values(q) for q in poses],
+            tmp / "so",
+            point_actuators=[(p.name, p.body, p.point_m, p.max_force_N) for p in FLOOR],
+        )
+    doc = {
+        "what": "OpenSim StaticOptimization activations of cyclistFullBodyMuscle (linearised "
+        "knees, muscle physiology, reserves as tests/test_wrapped_statics.py)",
+        "written_by": "python tests/test_wrapped_statics.py",
+        "opensim_version": opensim.__version__,
+        "source_sha256": cyclist_source_sha256(),
+        "poses_deg": CYCLIST_POSES_DEG,
+        "seconds_per_pose": seconds,
+        "activations": theirs,
+    }
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n", encoding="utf-8")
+    return doc
+
+
+def test_cyclist_static_optimization_matches_opensim():
+    """pedspine's static optimisation of the imported cyclist model against OpenSim 4.6's
+    StaticOptimization on the same model and poses (stored: ``CYCLIST_SO_REFERENCE``): every
+    activation within 0.02, the 66 wrapping muscles included (before the statics wrapped:
+    max |da| 0.99). The stored answer must be for this source model and these poses."""
+    import json
+
+    from test_static_optimization import FLOOR
+
     from pedspine.statics.static_optimization import StaticOptimization
 
-    osim = source_model("cyclistFullBodyMuscle")
-    result = import_osim(osim, tmp_path / "m")
-    model = Model.load(result.sidecar_path)
-    linearised = tmp_path / "cyclist.linearised.osim"
-    linearise(osim, json.loads(result.report_path.read_text()), linearised)
-    poses = [model.pose(p) for p in CYCLIST_POSES_DEG]
-    theirs, _ = static_optimization(
-        linearised,
-        [model.coordinate_values(q) for q in poses],
-        tmp_path / "so",
-        point_actuators=[(p.name, p.body, p.point_m, p.max_force_N) for p in FLOOR],
+    ref = json.loads(CYCLIST_SO_REFERENCE.read_text(encoding="utf-8"))
+    assert ref["source_sha256"] == cyclist_source_sha256(), (
+        f"{CYCLIST_SO_REFERENCE} was computed from another cyclist source model: "
+        "rerun python tests/test_wrapped_statics.py"
     )
+    assert ref["poses_deg"] == CYCLIST_POSES_DEG, "poses changed: rerun the OpenSim reference"
+    assert ref["opensim_version"].startswith("4.6"), ref["opensim_version"]
+    theirs = ref["activations"]
+    model = Model.shipped("cyclistFullBodyMuscle")
     so = StaticOptimization(model, point_actuators=FLOOR)
     wrapping = {m.name for m in model.sidecar.muscles if m.wraps}
     assert len(wrapping) == 66
+    geometry = MuscleGeometry(model)
     active_wrapping = 0
-    for k, q in enumerate(poses):
+    for k, pose in enumerate(CYCLIST_POSES_DEG):
+        q = model.pose(pose)
+        paths = geometry.at(Frame(model, q), with_moment_arms=False).wrapped_paths.values()
+        touching = sum(any(w is not None for w in p.wraps) for p in paths)
+        assert touching >= MIN_TOUCHING, f"cyclist pose {pose}: {touching} muscles touch a wrap"
         ours = so.solve(q)
-        assert ours.solved, f"cyclist pose {CYCLIST_POSES_DEG[k]}: {ours.status}"
+        assert ours.solved, f"cyclist pose {pose}: {ours.status}"
         da = np.array([ours.activation(m) - theirs[k][m] for m in ours.muscle_names])
         worst = int(np.argmax(np.abs(da)))
         name = ours.muscle_names[worst]
         assert abs(da[worst]) < OPENSIM_ACTIVATION_TOL, (
-            f"cyclist pose {CYCLIST_POSES_DEG[k]}: {name} (wrapping: {name in wrapping}) "
+            f"cyclist pose {pose}: {name} (wrapping: {name in wrapping}) "
             f"{ours.activations[worst]} vs OpenSim {theirs[k][name]}"
         )
         active_wrapping += sum(theirs[k][m] > 0.01 for m in wrapping)
     assert active_wrapping > 0, "no wrapping muscle active at any pose: wrapping untested"
+
+
+if __name__ == "__main__":
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    done = write_cyclist_so_reference()
+    print(
+        f"wrote {CYCLIST_SO_REFERENCE}: {len(done['activations'])} poses, "
+        f"OpenSim {done['opensim_version']}, seconds per pose {done['seconds_per_pose']}"
+    )

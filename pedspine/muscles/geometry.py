@@ -36,6 +36,7 @@ from ..frame import Frame
 from ..model import Model
 from ..sparse_pattern import pattern_template, with_data
 from ..spatial import wrenches
+from ..threads import single_threaded
 from .wrapped_geometry import wrapped_forces, wrapping_muscles
 from .wrapping.path import WrappedPath
 
@@ -308,7 +309,14 @@ class MuscleGeometry:
     # -- one frame --------------------------------------------------------------------------
     def at(self, frame: Frame | np.ndarray, *, with_moment_arms: bool = True):
         """Lengths, point forces per tension (and moment arms) at a frame, or at a
-        configuration q (a new :class:`~pedspine.frame.Frame` of it)."""
+        configuration q (a new :class:`~pedspine.frame.Frame` of it).
+
+        BLAS runs single-threaded inside (:func:`pedspine.threads.single_threaded`): its small
+        products cost more in waking a thread pool than in arithmetic."""
+        with single_threaded():
+            return self._at(frame, with_moment_arms)
+
+    def _at(self, frame: Frame | np.ndarray, with_moment_arms: bool):
         if not isinstance(frame, Frame):
             frame = Frame(self.model, frame)
         if frame.model is not self.model:
