@@ -29,7 +29,7 @@ ARMS_FORWARD = (
     "idp_schultz_09_hip_flexion_arms_forward",
     "idp_schultz_10_hip_flexion_arms_forward_8kg",
 )
-ARM_COORDINATE = re.compile(r"^(shoulder_elv|shoulder_rot|elv_angle|elbow_flex)_[rl]$")
+ARM_COORDINATE = re.compile(r"^(shoulder_elv|shoulder_rot|elv_angle|elbow_flex|pro_sup)_[rl]$")
 RESERVE = re.compile(r"^reserve on '([^']+)'")
 #: both sexes at 6 and 18, and the girls aged 13 that could not lie prone before docs/fidelity.md
 FAST = [("male", 6), ("female", 13), ("male", 18), ("female", 18)]
@@ -71,10 +71,10 @@ def test_every_task_holds_at_0_N(sex, age):
 
 
 #: with the wrapping arm muscles in, male_06 holds the arms forward; the others still need
-#: shoulder and left-elbow reserves (docs/fidelity.md)
+#: shoulder, left-elbow and left forearm-rotation reserves (docs/fidelity.md)
 ARMS_FORWARD_SHORT = pytest.mark.xfail(
-    reason="arms held forward: the shoulder and left-elbow reserves exceed check()'s threshold "
-    "with the wrapping arm muscles in (1.3-5.4 N·m; docs/fidelity.md)",
+    reason="arms held forward: the shoulder, left-elbow and left forearm-rotation reserves exceed "
+    "check()'s threshold with the wrapping arm muscles in (1.0-5.4 N·m; docs/fidelity.md)",
     strict=False,
 )
 ARMS_FORWARD_MODELS = [
