@@ -1,7 +1,7 @@
 """The measurements of docs/fidelity.md, as markdown tables (issue 18).
 
     python scripts/fidelity_tables.py                 # every table (about 2 minutes)
-    python scripts/fidelity_tables.py --only profile  # one of: profile, paths, strength, limits
+    python scripts/fidelity_tables.py --only profile  # profile, paths, strength, limits, shoulder
 
 * ``profile``: relaxed standing, compression per level in body weights (``pedspine stand``),
   boys and girls aged 6, 12 and 18.
@@ -13,6 +13,11 @@
 * ``limits``: per muscle group, the moment range about T1/T2 FE in the prone pose at 0 N with the
   arms in the air (:mod:`pedspine.tasks.limits`), girls and boys 13-18; and what limits boys'
   prone strength (the L5/S1 and L4/L5 rows, and the strength with L5/S1 left to a reserve).
+* ``shoulder``: arms held forward (Schultz task 7 at 0 N): per side, the largest share of the
+  shoulder's required torques (elevation plane, elevation, rotation) that the muscles crossing
+  the shoulder can give together at their capacities, muscles alone (a linear programme:
+  1 or more: some activation pattern holds the arm on muscles alone; below 1, none does at these
+  capacities).
 """
 
 from __future__ import annotations
@@ -154,7 +159,69 @@ def _l5_table() -> str:
     return "Boys prone, what limits:\n\n" + _md(header, rows)
 
 
-TABLES = {"profile": profile, "paths": paths, "strength": strength_table, "limits": limits_table}
+SHOULDER = ("elv_angle", "shoulder_elv", "shoulder_rot")
+SHOULDER_MODELS = [("male", 6), ("female", 13), ("male", 18), ("female", 18)]
+
+
+def torque_reach(arms_m, capacity_N, required) -> float:
+    """Largest s such that muscles with moment arms ``arms_m`` (n_coordinates, n_muscles) and
+    forces in [0, capacity_N] give ``s * required`` (N·m) exactly (a linear programme)."""
+    import numpy as np
+    from scipy.optimize import linprog
+
+    n = arms_m.shape[1]
+    cost = np.r_[np.zeros(n), -1.0]
+    a_eq = np.c_[arms_m, -np.asarray(required)]
+    bounds = [(0.0, float(c)) for c in capacity_N] + [(0.0, None)]
+    result = linprog(cost, A_eq=a_eq, b_eq=np.zeros(len(required)), bounds=bounds)
+    return float(result.x[-1]) if result.status == 0 else 0.0
+
+
+def shoulder_reach(model, task) -> dict[str, tuple[float, list[float], int]]:
+    """Per side: (torque reach, required torques N·m, muscles crossing the shoulder)."""
+    import numpy as np
+
+    from pedspine.frame import Frame
+    from pedspine.tasks.run import task_static_optimization
+
+    solver, q, _, _ = task_static_optimization(model, task)
+    result = solver.solve(q)
+    state = solver.geometry.at(Frame(model, q))
+    arms = state.moment_arms.toarray().T  # (coordinates, muscles)
+    columns = list(solver.geometry.coordinates)
+    out = {}
+    for side in "lr":
+        names = [f"{c}_{side}" for c in SHOULDER]
+        rows = arms[[columns.index(c) for c in names]]
+        crossing = np.nonzero(np.abs(rows).sum(axis=0) > 1e-6)[0]
+        required = [float(result.tau_required[result.coordinate_names.index(c)]) for c in names]
+        reach = torque_reach(rows[:, crossing], result.capacity_N[crossing], required)
+        out[side] = (reach, required, len(crossing))
+    return out
+
+
+def shoulder_table() -> str:
+    task = load_task("idp_schultz_07_arms_forward")
+    rows = []
+    for sex, age in SHOULDER_MODELS:
+        model = pedspine.load_model(sex, age)
+        for side, (reach, required, n) in shoulder_reach(model, task).items():
+            rows.append([
+                model.name, side, ", ".join(f"{t:.2f}" for t in required), str(n),
+                f"{reach:.2f}",
+            ])  # fmt: skip
+    header = ["model", "side", "required: elv_angle, shoulder_elv, shoulder_rot (N·m)",
+              "muscles crossing", "share the muscles can give"]  # fmt: skip
+    return "Arms held forward (Schultz 7, 0 N), the shoulder:\n\n" + _md(header, rows)
+
+
+TABLES = {
+    "profile": profile,
+    "paths": paths,
+    "strength": strength_table,
+    "limits": limits_table,
+    "shoulder": shoulder_table,
+}
 
 
 def main(argv=None) -> int:

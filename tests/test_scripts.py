@@ -111,6 +111,34 @@ def test_bench_models_prints_its_figures(capsys):
         assert f"load_model {label}: first" in out, out
 
 
+def test_torque_reach_is_the_largest_share_the_muscles_give():
+    """Two muscles on two coordinates (unit moment arms, capacities 2 and 3 N): the torques
+    (1, 1) N·m can be scaled by 2 before the first muscle saturates; a torque no muscle can
+    give (negative on the first coordinate) has reach 0."""
+    import numpy as np
+
+    script = load_script("fidelity_tables")
+    arms = np.eye(2)
+    assert abs(script.torque_reach(arms, [2.0, 3.0], [1.0, 1.0]) - 2.0) < 1e-9
+    assert script.torque_reach(arms, [2.0, 3.0], [-1.0, 1.0]) == 0.0
+
+
+def test_fidelity_shoulder_table_agrees_with_the_flagged_reserves():
+    """docs/fidelity.md's shoulder table: male_18's left shoulder muscles give less than the
+    arms-forward torques (reach < 1), and static optimisation flags a left shoulder reserve."""
+    import pedspine
+    from pedspine.tasks import load_task
+    from pedspine.tasks.run import task_static_optimization
+
+    script = load_script("fidelity_tables")
+    model, task = pedspine.load_model("male", 18), load_task("idp_schultz_07_arms_forward")
+    reach = script.shoulder_reach(model, task)
+    assert reach["l"][0] < 1.0 and reach["l"][2] > 20, reach
+    solver, q, _, _ = task_static_optimization(model, task)
+    flagged = {f.coordinate for f in solver.solve(q).flagged_reserves()}
+    assert flagged & {"elv_angle_l", "shoulder_elv_l", "shoulder_rot_l"}, flagged
+
+
 def test_fidelity_tables_print_the_load_paths(capsys):
     """docs/fidelity.md's load-path table (one model, relaxed standing twice)."""
     assert load_script("fidelity_tables").main(["--only", "paths"]) == 0
