@@ -59,6 +59,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="draw the model's wrap surfaces (cylinders, spheres, ellipsoids, tori) too",
     )
     p.add_argument(
+        "--motion",
+        metavar="FILE",
+        help="play a coordinates file (.mot/.sto, e.g. OpenSim's IK output) on the model",
+    )
+    p.add_argument(
+        "--frames",
+        type=int,
+        default=30,
+        help="with --motion: at most this many of its rows, evenly spread (default 30)",
+    )
+    p.add_argument(
         "--no-browser",
         action="store_true",
         help="live viewer: print its URL without opening a browser",
@@ -141,7 +152,13 @@ def run(args: argparse.Namespace) -> int:
     meshcat_view.meshcat_modules()  # the install hint before any work
     if args.html:
         check_output_file(Path(args.html), "page file", meshcat_view.is_pedspine_page, "view.html")
+    if args.motion and (args.task or args.solve or args.pose):
+        raise InvalidValueError(
+            "--motion", args.motion, "a motion alone: not with --task, --solve or --pose"
+        )
     model = load(args)
+    if args.motion:
+        return show_motion(args, model)
     q = model.pose(parse_pose(args.pose))
     result = None
     if args.task:
@@ -155,23 +172,54 @@ def run(args: argparse.Namespace) -> int:
         )
         print(f"wrote {path}")
         return 0
+    return serve_live(
+        lambda: meshcat_view.show(
+            model,
+            q,
+            result,
+            open_browser=not args.no_browser,
+            show_wrap_surfaces=args.wrap_surfaces,
+        )
+    )
+
+
+def serve_live(draw) -> int:
+    """Run ``draw()`` (it returns a live Visualizer) and keep the viewer until Ctrl-C, SIGTERM
+    or SIGHUP; the meshcat server it started is stopped in every case."""
+    from . import meshcat_view
+
     with stopped_by_signals():
         vis = None
         try:
-            vis = meshcat_view.show(
-                model,
-                q,
-                result,
-                open_browser=not args.no_browser,
-                show_wrap_surfaces=args.wrap_surfaces,
-            )
+            vis = draw()
             meshcat_view.wait_forever(vis)
-        except KeyboardInterrupt:  # while the server starts or the scene is drawn
+        except KeyboardInterrupt:  # also while the server starts or the scene is drawn
             pass
         finally:
             if vis is not None:
                 meshcat_view.stop_server(vis)
     return 0
+
+
+def show_motion(args: argparse.Namespace, model: Model) -> int:
+    """``--motion``: the file's rows as an animation, in a page (``--html``) or live."""
+    from . import meshcat_view
+    from .motion import motion_frames
+
+    motion = motion_frames(model, args.motion, args.frames)
+    frames = [(q,) for q in motion.configurations]
+    print(
+        f"motion {motion.path.name}: {len(frames)} frames of {motion.time_s[0]:g}-"
+        f"{motion.time_s[-1]:g} s at {motion.fps:.3g} frames/s, "
+        f"{len(motion.matched)} of {model.name}'s {model.n_coordinates} coordinates from the file"
+    )
+    options = {"frames": frames, "fps": motion.fps, "show_wrap_surfaces": args.wrap_surfaces}
+    if args.html:
+        print(f"wrote {meshcat_view.write_html(Path(args.html), model, **options)}")
+        return 0
+    return serve_live(
+        lambda: meshcat_view.animate(model, open_browser=not args.no_browser, **options)
+    )
 
 
 @contextlib.contextmanager
