@@ -251,3 +251,32 @@ def test_sigterm_stops_the_live_viewer_and_its_meshcat_server(tmp_path):
         for pid in servers:  # only the server this test's viewer started
             if running(pid):
                 os.kill(pid, signal.SIGKILL)
+
+
+#: (view, the model-frame axis the camera lies on, its sign): x anterior, y up, z right
+CAMERA_AXES = {"front": (0, 1), "back": (0, -1), "right": (2, 1), "left": (2, -1), "top": (1, 1)}
+
+
+@pytest.mark.parametrize("view", sorted(CAMERA_AXES))
+def test_camera_presets_look_from_their_side_at_the_default_distance(gait, view):
+    """The page's camera (meshcat's Y-up camera frame, the model's frame turned as the model
+    is) lies on the preset's side of the model, on its axis, as far as the default view's."""
+    from pedspine.viewer import static_html
+
+    def camera(page):
+        cmds = commands_of(page)
+        (c,) = [c for c in cmds if c["path"].endswith("/Cameras/default/rotated/<object>")]
+        return np.array(c["value"])
+
+    default, preset = camera(static_html(gait)), camera(static_html(gait, view=view))
+    axis, sign = CAMERA_AXES[view]
+    assert np.isclose(np.linalg.norm(preset), np.linalg.norm(default)), (view, preset)
+    assert sign * preset[axis] > 0.99 * np.linalg.norm(preset), (view, preset)
+
+
+def test_an_unknown_camera_view_is_refused_with_the_known_ones(gait):
+    from pedspine.exceptions import UnknownNameError
+    from pedspine.viewer import static_html
+
+    with pytest.raises(UnknownNameError, match="front"):
+        static_html(gait, view="frontal")

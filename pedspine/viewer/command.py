@@ -59,6 +59,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="draw the model's wrap surfaces (cylinders, spheres, ellipsoids, tori) too",
     )
     p.add_argument(
+        "--view",
+        default="oblique",
+        choices=["oblique", "front", "back", "right", "left", "top"],
+        help="camera: oblique (default, front right), front (AP), back (PA, as scoliosis "
+        "radiographs are read), right or left (lateral), top",
+    )
+    p.add_argument(
         "--motion",
         metavar="FILE",
         help="play a coordinates file (.mot/.sto, e.g. OpenSim's IK output) on the model",
@@ -168,7 +175,7 @@ def run(args: argparse.Namespace) -> int:
         result = stand(model, q)
     if args.html:
         path = meshcat_view.write_html(
-            Path(args.html), model, q, result, show_wrap_surfaces=args.wrap_surfaces
+            Path(args.html), model, q, result, show_wrap_surfaces=args.wrap_surfaces, view=args.view
         )
         print(f"wrote {path}")
         return 0
@@ -179,6 +186,7 @@ def run(args: argparse.Namespace) -> int:
             result,
             open_browser=not args.no_browser,
             show_wrap_surfaces=args.wrap_surfaces,
+            view=args.view,
         )
     )
 
@@ -213,7 +221,12 @@ def show_motion(args: argparse.Namespace, model: Model) -> int:
         f"{motion.time_s[-1]:g} s at {motion.fps:.3g} frames/s, "
         f"{len(motion.matched)} of {model.name}'s {model.n_coordinates} coordinates from the file"
     )
-    options = {"frames": frames, "fps": motion.fps, "show_wrap_surfaces": args.wrap_surfaces}
+    options = {
+        "frames": frames,
+        "fps": motion.fps,
+        "show_wrap_surfaces": args.wrap_surfaces,
+        "view": args.view,
+    }
     if args.html:
         print(f"wrote {meshcat_view.write_html(Path(args.html), model, **options)}")
         return 0

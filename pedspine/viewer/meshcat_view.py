@@ -40,6 +40,18 @@ ROOT = "pedspine"
 #: Camera position relative to the model's centre, in meshcat's camera frame ("rotated": y up,
 #: x forward of the model, z to its left), m per m of model height.
 CAMERA_PER_HEIGHT = (0.65, 0.08, 0.65)
+#: Camera presets: the direction the camera looks from, in the model's frame (x anterior, y up,
+#: z right), at the default view's distance. ``front``: an anterior (AP) view; ``back``: a
+#: posterior (PA) view, as scoliosis radiographs are read; ``right``/``left``: lateral views
+#: from that side; ``top``: from above (a little in front, so that the orbit keeps its up).
+CAMERA_VIEWS = {
+    "oblique": CAMERA_PER_HEIGHT,  # the default: front right, a little above
+    "front": (1.0, 0.0, 0.0),
+    "back": (-1.0, 0.0, 0.0),
+    "right": (0.0, 0.0, 1.0),
+    "left": (0.0, 0.0, -1.0),
+    "top": (0.05, 1.0, 0.0),
+}
 BACKGROUND = (1.0, 1.0, 1.0)
 #: How a page pedspine wrote starts, and the generator tag in its head (:func:`is_pedspine_page`)
 PAGE_STARTS = "<!DOCTYPE html>\n<html><head><meta charset='utf-8'>\n"
@@ -153,8 +165,30 @@ def draw_scene(vis, scene: Scene, path: str = ROOT) -> None:
         draw_object(g, node, obj)
 
 
-def set_stage(vis, scene: Scene, *, grid: bool = False) -> None:
-    """Turn the model Z-up and centre it, move the grid to its feet, aim the camera."""
+def check_view(view: str) -> None:
+    """UnknownNameError (with the close names) unless ``view`` is one of :data:`CAMERA_VIEWS`."""
+    if view not in CAMERA_VIEWS:
+        from ..exceptions import UnknownNameError
+
+        raise UnknownNameError("camera view", view, sorted(CAMERA_VIEWS))
+
+
+def camera_position(view: str, height_m: float) -> list[float]:
+    """The camera's position for a preset of :data:`CAMERA_VIEWS` (a model ``height_m`` tall),
+    in meshcat's camera frame ``/Cameras/default/rotated``, which is Y-up as the model's frame
+    is (the model's x anterior, y up, z right; the root turns both Z-up alike), at the default
+    view's distance from the model's centre."""
+    check_view(view)
+    if view == "oblique":
+        return [float(c * height_m) for c in CAMERA_PER_HEIGHT]
+    direction = np.asarray(CAMERA_VIEWS[view], dtype=float)
+    distance = float(np.linalg.norm(CAMERA_PER_HEIGHT)) * height_m
+    return [float(c) for c in distance * direction / np.linalg.norm(direction)]
+
+
+def set_stage(vis, scene: Scene, *, grid: bool = False, view: str = "oblique") -> None:
+    """Turn the model Z-up and centre it, move the grid to its feet, aim the camera from
+    ``view`` (:data:`CAMERA_VIEWS`)."""
     lo, hi = scene.bounds_m()
     centre = (lo + hi) / 2
     height = max(float(hi[1] - lo[1]), 0.3)
@@ -168,8 +202,7 @@ def set_stage(vis, scene: Scene, *, grid: bool = False) -> None:
     vis["/Axes"].set_property("visible", False)
     vis["/Background"].set_property("top_color", list(BACKGROUND))
     vis["/Background"].set_property("bottom_color", list(BACKGROUND))
-    camera = [float(c * height) for c in CAMERA_PER_HEIGHT]
-    vis["/Cameras/default/rotated/<object>"].set_property("position", camera)
+    vis["/Cameras/default/rotated/<object>"].set_property("position", camera_position(view, height))
 
 
 def legend_text(scene: Scene) -> str:
@@ -309,10 +342,12 @@ def static_html(
     fps: float = 2.0,
     grid: bool = False,
     show_wrap_surfaces: bool = False,
+    view: str = "oblique",
 ) -> str:
     """A self-contained HTML page of the model at q (or of an animation of ``frames``:
     (q, result) pairs or :class:`AnimationFrame`); ``show_wrap_surfaces``: draw the model's
-    wrap surfaces too."""
+    wrap surfaces too; ``view``: the camera preset (:data:`CAMERA_VIEWS`)."""
+    check_view(view)
     vis, recorder = _recording_visualizer()
     if frames is not None:
         scene = draw_animation(
@@ -322,7 +357,7 @@ def static_html(
         q = model.pose() if q is None else q
         scene = build_scene(model, q, result, show_wrap_surfaces=show_wrap_surfaces)
         draw_scene(vis, scene)
-    set_stage(vis, scene, grid=grid)
+    set_stage(vis, scene, grid=grid, view=view)
     return page(recorder.commands, scene)
 
 
@@ -362,16 +397,18 @@ def show(
     viewer=None,
     open_browser: bool = True,
     show_wrap_surfaces: bool = False,
+    view: str = "oblique",
 ):
     """Draw the model at q (its default pose if None) in a live meshcat viewer; returns the
     Visualizer (its ``url()`` is the page). Prints the legend. ``show_wrap_surfaces``: draw
-    the model's wrap surfaces too."""
+    the model's wrap surfaces too; ``view``: the camera preset (:data:`CAMERA_VIEWS`)."""
+    check_view(view)
     vis = live_visualizer(viewer, open_browser)
     q = model.pose() if q is None else q
     scene = build_scene(model, q, result, show_wrap_surfaces=show_wrap_surfaces)
     vis[ROOT].delete()
     draw_scene(vis, scene)
-    set_stage(vis, scene)
+    set_stage(vis, scene, view=view)
     print(legend_text(scene))
     return vis
 
@@ -384,15 +421,17 @@ def animate(
     viewer=None,
     open_browser: bool = True,
     show_wrap_surfaces: bool = False,
+    view: str = "oblique",
 ):
     """Play a sequence of frames ((q, result) pairs, (q, result, model) triples or
     :class:`AnimationFrame`) in a live viewer, e.g. a flexion ramp on one model, or an age sweep
     with each frame's own model; meshcat's animation controls replay it. ``show_wrap_surfaces``:
-    draw the models' wrap surfaces too."""
+    draw the models' wrap surfaces too; ``view``: the camera preset (:data:`CAMERA_VIEWS`)."""
+    check_view(view)
     vis = live_visualizer(viewer, open_browser)
     vis[ROOT].delete()
     scene = draw_animation(vis, model, _frames(frames), fps, show_wrap_surfaces=show_wrap_surfaces)
-    set_stage(vis, scene)
+    set_stage(vis, scene, view=view)
     print(legend_text(scene))
     return vis
 
