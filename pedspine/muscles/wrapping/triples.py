@@ -141,7 +141,7 @@ def segment_plane_intersection(pt1: Triple, pt2: Triple, normal: Triple, d: floa
 
 
 def rotate_about_z(angle_rad: float, v: Triple) -> Triple:
-    """``rotation_about_z(angle) @ v`` (:func:`.vectors.rotation_about_z`, SimTK's matrix from
+    """The rotation by ``angle_rad`` about z applied to ``v`` (SimTK's rotation matrix from
     its quaternion). numpy's product sums each row in BLAS with fused multiply-adds; here the
     products are rounded before they are summed, which can differ in the last bit."""
     c, s = math.cos(angle_rad / 2.0), math.sin(angle_rad / 2.0)
