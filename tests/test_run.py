@@ -290,3 +290,30 @@ def test_tasks_without_user_folders_is_unchanged(capsys, monkeypatch):
     captured = capsys.readouterr()
     n = len(list(tasks_dir().glob("*.toml")))
     assert captured.out.splitlines()[-1] == f"{n} tasks in {tasks_dir()}" and captured.err == ""
+
+
+def test_a_weight_in_the_hands_runs_on_a_subject_built_in_memory(tmp_path, capsys):
+    """A fractional age is built in memory (no URDF file): the hand grip point (the hand's
+    centre of mass, ``com:hand_r``) comes from its URDF text as a shipped model's does from its
+    file (before, ``pedspine run`` of Schultz 8 on male 10.5 ended in an AttributeError)."""
+    import xml.etree.ElementTree as ET
+
+    import numpy as np
+
+    from pedspine.tasks.points import task_point
+
+    out = tmp_path / "schultz8.csv"
+    argv = ["run", "idp_schultz_08_arms_forward_8kg", "--sex", "male", "--age", "10.5"]
+    assert main([*argv, "--out", str(out)]) == 0, capsys.readouterr().err
+    built, shipped = (
+        pedspine.models.load_model("male", 10.5),
+        pedspine.models.load_model("male", 10),
+    )
+    assert built.urdf_path is None and shipped.urdf_path is not None
+    for model in (built, shipped):
+        urdf = model.urdf_text if model.urdf_path is None else model.urdf_path.read_text()
+        (link,) = [k for k in ET.fromstring(urdf).iter("link") if k.get("name") == "hand_r"]
+        com = np.array([float(v) for v in link.find("inertial/origin").get("xyz").split()])
+        body, point = task_point(model, "hand_r_grip")
+        assert body == "hand_r", model.name
+        np.testing.assert_allclose(point, com, atol=1e-12, err_msg=model.name)

@@ -280,3 +280,40 @@ def test_an_unknown_camera_view_is_refused_with_the_known_ones(gait):
 
     with pytest.raises(UnknownNameError, match="front"):
         static_html(gait, view="frontal")
+
+
+SPINE_TOML = """[[curve]]
+upper_end = "T5"
+lower_end = "T12"
+apex = "T8"
+cobb_deg = 40.0
+convex_side = "right"
+apical_rotation_deg = 15.0
+"""
+
+
+@pytest.mark.parametrize(
+    "subject, title",
+    [
+        (["--age", "10.5"], "female_10.5"),
+        (["--age", "12", "--spine", "SPINE", "--view", "back"], "female_12_scoliosis_R40T5-T12"),
+    ],
+    ids=["fractional-age", "scoliosis"],
+)
+def test_view_draws_a_model_built_in_memory(tmp_path, capsys, subject, title):
+    """A fractional age or a child's own spine is built in memory (no URDF file); the page
+    draws it (before, the skeleton read the URDF file and failed with an AttributeError)."""
+    spine = tmp_path / "spine.toml"
+    spine.write_text(SPINE_TOML)
+    out = tmp_path / "page.html"
+    subject = [str(spine) if a == "SPINE" else a for a in subject]
+    assert main(["view", "--sex", "female", *subject, "--html", str(out)]) == 0
+    page = out.read_text()
+    assert title in page, title
+    bones = [c for c in commands_of(page) if "/skeleton/bones/" in c.get("path", "")]
+    assert len(bones) > 20, len(bones)
+
+
+def test_view_refuses_a_spine_on_a_shipped_model(tmp_path, capsys):
+    assert main(["view", "--model", "adult_male", "--spine", "x.toml", "--html", "p.html"]) == 2
+    assert "either --model or --sex/--age" in capsys.readouterr().err

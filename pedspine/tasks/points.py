@@ -19,7 +19,6 @@ body's frame. ``python scripts/make_task_points.py`` rewrites the printed number
 
 from __future__ import annotations
 
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from fractions import Fraction
 from functools import cache
@@ -81,13 +80,10 @@ def task_point_names() -> tuple[str, ...]:
 
 
 def _com_in_body(model, body: str) -> np.ndarray:
-    root = ET.fromstring(model.urdf_path.read_text())
-    for link in root.iter("link"):
-        if link.get("name") == body:
-            origin = link.find("inertial/origin")
-            xyz = origin.get("xyz", "0 0 0") if origin is not None else "0 0 0"
-            return np.array([float(v) for v in xyz.split()])
-    raise UnknownNameError("body", body, model.bodies)
+    properties = model.body_mass_properties  # from the URDF, of a model made in memory too
+    if body not in properties:
+        raise UnknownNameError("body", body, model.bodies)
+    return properties[body][1]
 
 
 def _in_ground(placements: dict, body: str, local: np.ndarray) -> np.ndarray:

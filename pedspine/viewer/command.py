@@ -35,6 +35,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     which.add_argument("--sex", choices=["female", "male"], help="pediatric model: sex")
     which.add_argument("--age", type=float, help="pediatric model: age (years)")
+    which.add_argument(
+        "--spine",
+        metavar="FILE",
+        help="pediatric model: the child's own spine (a TOML file of [[curve]] and [sagittal] "
+        "tables, or a 3-D reconstruction .csv; docs/spine_alignment.md)",
+    )
     p.add_argument(
         "--pose",
         nargs="*",
@@ -102,8 +108,10 @@ def optional(module: str, names: tuple[str, ...], feature: str):
 
 
 def load(args: argparse.Namespace) -> Model:
-    if args.model and (args.sex or args.age is not None):
-        raise InvalidValueError("model", args.model, "either --model or --sex/--age, not both")
+    if args.model and (args.sex or args.age is not None or args.spine):
+        raise InvalidValueError(
+            "model", args.model, "either --model or --sex/--age (and --spine), not both"
+        )
     from ..model import Model
 
     if args.model:
@@ -111,7 +119,7 @@ def load(args: argparse.Namespace) -> Model:
     if args.sex is None or args.age is None:
         raise InvalidValueError("model", None, "--model NAME, or --sex and --age")
     (load_model,) = optional("pedspine.models", ("load_model",), "pediatric models (--sex/--age)")
-    return load_model(args.sex, args.age)
+    return load_model(args.sex, args.age, spine=args.spine)
 
 
 def parse_pose(items: list[str]) -> dict[str, float]:

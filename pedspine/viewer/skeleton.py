@@ -22,7 +22,6 @@ the body origin), so "joint centre" below means a body's origin in the ground fr
 from __future__ import annotations
 
 import re
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 
 import numpy as np
@@ -116,14 +115,9 @@ def attachment_points(model: Model) -> dict[str, np.ndarray]:
 
 
 def centres_of_mass(model: Model) -> dict[str, np.ndarray]:
-    """Each link's centre of mass in its frame (m), from the URDF's ``<inertial>``."""
-    root = ET.fromstring(model.urdf_path.read_text())
-    out = {}
-    for link in root.findall("link"):
-        origin = link.find("inertial/origin")
-        if origin is not None and origin.get("xyz"):
-            out[link.get("name")] = np.array([float(v) for v in origin.get("xyz").split()])
-    return out
+    """Each body's centre of mass in its frame (m; :attr:`Model.body_mass_properties`, which
+    reads the URDF of a model made in memory too)."""
+    return {body: com for body, (_, com) in model.body_mass_properties.items()}
 
 
 def superior_neighbour(posed: Posed, vertebra: str, children: list[str]) -> str | None:
