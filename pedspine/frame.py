@@ -69,7 +69,7 @@ class Frame:
         self.q = model.check_configuration(q)
         self.velocity = model.coordinate_array("velocity", velocity)
         self.acceleration = model.coordinate_array("acceleration", acceleration)
-        self.data = data if data is not None else pm.createData()
+        self.data = data if data is not None else model.new_data()
         pin.computeJointJacobians(pm, self.data, self.q)
         # the joints' placements from one tolist() (indexing a StdVec per element costs
         # more); the bodies' frames by Pinocchio itself (bit for bit its oMf), one per body

@@ -362,9 +362,15 @@ class Model:
         return dict(zip(self._independent, self.forces_from_pin(tau_pin).tolist(), strict=True))
 
     # -- kinematics -------------------------------------------------------------------------
+    def new_data(self) -> pin.Data:
+        """A new Pinocchio Data of this model: ``pin.Data(model)``, not the binding's
+        ``createData()``, which returns a copy of the Data it makes (8 ms instead of 2 ms on a
+        full-body spine model, 40 times the kinematics of a frame)."""
+        return pin.Data(self.pin_model)
+
     def body_placements(self, q: np.ndarray, data=None) -> dict[str, np.ndarray]:
         """4x4 placement of every body frame in the ground frame (transform ground <- body)."""
-        data = data if data is not None else self.pin_model.createData()
+        data = data if data is not None else self.new_data()
         pin.framesForwardKinematics(self.pin_model, data, self.check_configuration(q))
         return {b: data.oMf[f].homogeneous.copy() for b, f in self._body_frame.items()}
 

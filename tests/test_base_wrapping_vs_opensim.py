@@ -53,6 +53,11 @@ def test_base_models_carry_the_24_wrapping_muscles(name):
     assert wrapping == WRAPPING, f"{name}: wrapping muscles {sorted(wrapping ^ WRAPPING)} differ"
 
 
+#: poses at which every wrapping muscle's moment arm is asked of OpenSim about every coordinate
+#: of the model (a coordinate outside the muscle's pattern must give 0 there too)
+ALL_COORDINATES_POSES = 3
+
+
 @requires_opensim
 @pytest.mark.opensim
 @pytest.mark.parametrize(
@@ -65,12 +70,17 @@ def test_base_models_carry_the_24_wrapping_muscles(name):
 )
 def test_base_wrapping_muscles_match_opensim(name, n_poses):
     """Every wrapping muscle's length and moment arms against OpenSim 4.6 on the base model's
-    own .osim at seeded poses (OpenSim's computeMomentArm on every coordinate is the cost)."""
+    own .osim at seeded poses: about every coordinate of the model at the first
+    :data:`ALL_COORDINATES_POSES` poses, after them about the coordinates the muscle crosses
+    (the skeleton's pattern) and any pedspine finds nonzero (OpenSim's computeMomentArm, 0.5 ms
+    a call, is the cost)."""
     from pedspine.osim.peer import OpenSimPeer
 
     model = Model.shipped(name)
     peer = OpenSimPeer(REPO / "urdf" / "base" / name / f"{name}.osim")
     geometry = MuscleGeometry(model)
+    pattern = geometry.moment_arm_pattern.tolil().rows
+    every = range(len(model.independent_coordinates))
     index = {m.name: i for i, m in enumerate(model.sidecar.muscles)}
     theirs = peer.model.getMuscles()
     failures, wrapped, worst_l, worst_r = [], 0, 0.0, 0.0
@@ -90,7 +100,11 @@ def test_base_wrapping_muscles_match_opensim(name, n_poses):
             worst_l = max(worst_l, dl)
             if dl > LENGTH_TOL_M:
                 failures.append(f"pose {k} {name_m}: length off by {dl:.3g} m")
-            for j, c in enumerate(model.independent_coordinates):
+            asked = every
+            if k >= ALL_COORDINATES_POSES:
+                asked = sorted(set(pattern[i]) | set(np.flatnonzero(arms[i])))
+            for j in asked:
+                c = model.independent_coordinates[j]
                 r = om.computeMomentArm(peer.state, peer.coordinates[c])
                 worst_r = max(worst_r, abs(r - arms[i, j]))
                 if abs(r - arms[i, j]) > ARM_TOL_M:

@@ -5,7 +5,8 @@ On the small single-wrap models of tests/wrap_cases.py (every surface kind in ev
 and the special cases: inactive surfaces, ranges, several wraps) at their 20 seeded poses, the
 batched lengths and moment arms equal those of ``muscle_wrapped_path`` / ``muscle_moment_arms``
 (to rounding) and OpenSim's ``GeometryPath.getLength`` / ``Muscle.computeMomentArm`` (1e-6 m,
-1e-5 m); (slow) the same on every muscle of the cyclist model at its 20 poses.
+1e-5 m); (slow) on every muscle of the cyclist model, the single-muscle code at its 20 poses
+and OpenSim at 4 of them.
 """
 
 from __future__ import annotations
@@ -98,14 +99,21 @@ def test_batched_geometry_matches_opensim(name):
     assert not failures, f"{len(failures)} differences: " + "; ".join(failures[:5])
 
 
+#: of the cyclist's 20 seeded poses, those at which every muscle's moment arms are asked of
+#: OpenSim (``computeMomentArm`` on 520 muscles' patterns takes about 6 s a pose); the wrapping
+#: muscles are compared with OpenSim at all 20 by test_wrapping_vs_opensim.py's cyclist test,
+#: through the single-muscle code this test equates with the batched one at all 20
+CYCLIST_OPENSIM_POSES = (0, 5, 10, 15)
+
+
 @requires_opensim
 @pytest.mark.opensim
 @pytest.mark.slow
 def test_cyclist_batched_geometry_matches_opensim_and_single_muscle_code():
-    """Every muscle of the cyclist model (520, 66 of them wrapping), linearised knee, at its 20
-    seeded poses: the batched geometry equals the single-muscle wrapping code on the wrapping
-    muscles, and OpenSim's lengths and moment arms (every coordinate of the skeleton's pattern)
-    on all muscles."""
+    """Every muscle of the cyclist model (520, 66 of them wrapping), linearised knee: at its 20
+    seeded poses the batched geometry equals the single-muscle wrapping code on the wrapping
+    muscles; at 4 of them (:data:`CYCLIST_OPENSIM_POSES`) OpenSim's lengths and moment arms
+    (every coordinate of the skeleton's pattern) on all muscles."""
     from test_osim_vs_opensim import pose_both, setup
     from test_osim_vs_opensim import random_poses as model_poses
 
@@ -118,8 +126,9 @@ def test_cyclist_batched_geometry_matches_opensim_and_single_muscle_code():
         frame = Frame(model, q)
         state = geometry.at(frame)
         found = _against_single_muscle(model, frame, state)
-        found += _against_opensim(
-            model, peer, state, range(geometry.n_muscles), lambda i: pattern[i]
-        )
+        if k in CYCLIST_OPENSIM_POSES:
+            found += _against_opensim(
+                model, peer, state, range(geometry.n_muscles), lambda i: pattern[i]
+            )
         failures += [f"pose {k}: {f}" for f in found]
     assert not failures, f"{len(failures)} differences: " + "; ".join(failures[:5])

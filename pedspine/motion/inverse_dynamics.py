@@ -216,7 +216,7 @@ def inverse_dynamics_of_motion(
 
 def forces_of_frames(model: Model, m: MotionFrames) -> InverseDynamicsResult:
     """Generalised forces of prepared frames (:func:`motion_frames`)."""
-    data_pin = model.pin_model.createData()
+    data_pin = model.new_data()
     forces = np.empty((len(m.time_s), model.n_coordinates))
     for k in range(len(m.time_s)):
         frame = Frame(

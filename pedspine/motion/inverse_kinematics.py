@@ -152,7 +152,7 @@ class MarkerKinematics:
 
     def __init__(self, model: Model, problem: MarkerProblem):
         self.pm = model.pin_model
-        self.data = self.pm.createData()
+        self.data = model.new_data()
         self.problem = problem
         self.mult, self.offset, self.index = pin_maps(model)
         layout = model.kinematic_layout

@@ -63,7 +63,7 @@ def path_length_m(points_in_ground: np.ndarray) -> float:
 
 def path_lengths_m(model: Model, q: np.ndarray) -> dict[str, float]:
     """Every muscle's path length (m) at Pinocchio configuration q."""
-    data = model.pin_model.createData()
+    data = model.new_data()
     pin.framesForwardKinematics(model.pin_model, data, model.check_configuration(q))
     values = model.coordinate_values(q)
     return {

@@ -165,7 +165,7 @@ class StaticOptimization:
     def _pin_data(self):
         """This solver's Pinocchio Data (made on first use, then reused frame after frame)."""
         if self._data is None:
-            self._data = self.model.pin_model.createData()
+            self._data = self.model.new_data()
         return self._data
 
     def frame(self, q: np.ndarray, *, velocity=None, acceleration=None, joints=None) -> Frame:
