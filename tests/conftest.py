@@ -83,3 +83,10 @@ def pin_data(pin_model):
     if id(pin_model) not in _PIN_DATA:
         _PIN_DATA[id(pin_model)] = (pin_model, pin_model.createData())  # kept: id not reused
     return _PIN_DATA[id(pin_model)][1]
+
+
+def pytest_collection_modifyitems(config, items):
+    """The tests marked slow first (in their collection order), then the others: pytest-xdist
+    hands the list out in order, so the long tests start at once instead of ending the run on
+    one worker while the others wait (the whole suite's wall time on 2 cores)."""
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)

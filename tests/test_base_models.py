@@ -415,6 +415,7 @@ def test_rib_cage_moves_with_the_thoracic_spine():
     assert np.allclose(rel, rel0, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_rebuild_gives_the_shipped_files(tmp_path):
     """The build script, on its default sources (urdf/sources), into an empty folder writes
     urdf/base's files up to rounding (outside numbers byte for byte, every number within

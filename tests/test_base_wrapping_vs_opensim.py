@@ -60,20 +60,15 @@ ALL_COORDINATES_POSES = 3
 
 @requires_opensim
 @pytest.mark.opensim
-@pytest.mark.parametrize(
-    "name, n_poses",
-    [
-        ("adult_male", 3),  # the quick check of ``-m "not slow"``
-        pytest.param("adult_male", N_POSES, marks=pytest.mark.slow),
-        pytest.param("adult_female", N_POSES, marks=pytest.mark.slow),
-    ],
-)
-def test_base_wrapping_muscles_match_opensim(name, n_poses):
+@pytest.mark.slow  # 10 s a model
+@pytest.mark.parametrize("name", ["adult_male", "adult_female"])
+def test_base_wrapping_muscles_match_opensim(name):
     """Every wrapping muscle's length and moment arms against OpenSim 4.6 on the base model's
     own .osim at seeded poses: about every coordinate of the model at the first
     :data:`ALL_COORDINATES_POSES` poses, after them about the coordinates the muscle crosses
     (the skeleton's pattern) and any pedspine finds nonzero (OpenSim's computeMomentArm, 0.5 ms
     a call, is the cost)."""
+    n_poses = N_POSES
     from pedspine.osim.peer import OpenSimPeer
 
     model = Model.shipped(name)

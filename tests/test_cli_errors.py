@@ -341,8 +341,12 @@ def test_a_corrupted_records_file_is_named_with_how_to_recompute(
 @pytest.mark.parametrize(
     ("address", "words"),
     [
-        ("tcp://127.0.0.1:1", f"did not answer within {SCHEDULER_TIMEOUT_S} s"),
-        # each case costs seconds (a subprocess importing dask): the second one in the full suite
+        # each case costs seconds (a subprocess importing dask): both in the full suite
+        pytest.param(
+            "tcp://127.0.0.1:1",
+            f"did not answer within {SCHEDULER_TIMEOUT_S} s",
+            marks=pytest.mark.slow,
+        ),
         pytest.param("127.0.0.1", "is not a scheduler address", marks=pytest.mark.slow),
     ],
 )

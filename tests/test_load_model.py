@@ -56,6 +56,7 @@ def test_whole_age_is_the_shipped_model():
     assert model.urdf_path.parts[-3:-1] == ("pediatric", "male_10"), f"male_10: {model.urdf_path}"
 
 
+@pytest.mark.slow
 def test_fractional_age_lies_between_its_neighbours():
     """male 10.5 lies between male_10 and male_11 in every figure; stature and mass are the
     midpoints of Tables A1 and A2 (linear interpolation); where the neighbours differ

@@ -45,6 +45,7 @@ def walk(tmp_path_factory):
 
 @requires_opensim
 @pytest.mark.opensim
+@pytest.mark.slow
 def test_activations_over_the_walk_equal_opensims(walk):
     model, ours, tmp = walk
     theirs = opensim_so(

@@ -28,6 +28,7 @@ def folder(tmp_path):
     return tmp_path
 
 
+@pytest.mark.slow
 def test_trial_writes_every_step_as_the_steps_alone(folder, capsys):
     from pedspine.motion.external_loads import read_external_loads
     from pedspine.motion.inverse_dynamics import inverse_dynamics_of_motion

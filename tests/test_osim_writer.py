@@ -149,6 +149,7 @@ def test_round_trip_test_sees_a_changed_field():
     assert len(found) == 1 and "muscles[3].path[1].location_m" in found[0], found
 
 
+@pytest.mark.slow
 def test_output_is_deterministic_and_stable():
     source = read_osim(_source("cyclistFullBodyMuscle"))
     text = write_osim(source)

@@ -200,6 +200,7 @@ def test_load_model_guard_sees_the_build(no_build):
         pedspine.load_model("female", 10, height_m=1.4, mass_kg=33.0)
 
 
+@pytest.mark.slow
 def test_the_override_builds_an_unusual_subject():
     """A tall, light ten-year-old (z +5.6 in height, BMI 9.3 kg/m2: z -5.9) builds with
     ``allow_unusual_size=True`` and has the asked size."""

@@ -33,9 +33,9 @@ ARM_COORDINATE = re.compile(r"^(shoulder_elv|shoulder_rot|elv_angle|elbow_flex|p
 RESERVE = re.compile(r"^reserve on '([^']+)'")
 #: both sexes at 6 and 18, and the girls aged 13 that could not lie prone before docs/fidelity.md
 FAST = [("male", 6), ("female", 13), ("male", 18), ("female", 18)]
-#: the smallest boy and the oldest girl (13-18 could not lie prone) without ``-m slow``: all 26
+#: the smallest boy without ``-m slow``: all 26 (the girls 13-18 could not lie prone once)
 #: in the full suite
-HOLD_FAST = [("male", 6), ("female", 18)]
+HOLD_FAST = [("male", 6)]
 ALL = [(sex, age) for sex in ("male", "female") for age in range(6, 19)]
 MODELS = [c if c in HOLD_FAST else pytest.param(*c, marks=pytest.mark.slow) for c in ALL]
 

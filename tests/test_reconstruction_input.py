@@ -69,6 +69,7 @@ def model_rotations(m) -> dict[str, np.ndarray]:
     return out
 
 
+@pytest.mark.slow
 def test_per_level_angles_are_reproduced():
     want, got = file_rotations(), model_rotations(model())
     for sup, inf in itertools.pairwise(ORDER):
@@ -92,6 +93,7 @@ def test_the_shipped_example_is_what_its_script_writes():
     assert EXAMPLE.read_text() == script.text(script.rows()), "run the script again"
 
 
+@pytest.mark.slow
 def test_centres_land_where_a_complete_export_put_them(tmp_path):
     """Every vertebra given (no interpolation), the model of the export's size: each body
     centre (mid-point of the model's joint centres, relative to L5/S1) within 1 mm of the file's

@@ -292,6 +292,7 @@ def test_tasks_without_user_folders_is_unchanged(capsys, monkeypatch):
     assert captured.out.splitlines()[-1] == f"{n} tasks in {tasks_dir()}" and captured.err == ""
 
 
+@pytest.mark.slow
 def test_a_weight_in_the_hands_runs_on_a_subject_built_in_memory(tmp_path, capsys):
     """A fractional age is built in memory (no URDF file): the hand grip point (the hand's
     centre of mass, ``com:hand_r``) comes from its URDF text as a shipped model's does from its

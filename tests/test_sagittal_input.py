@@ -73,6 +73,7 @@ def test_a_profile_is_measured_back():
     assert abs(mine.lumbar_lordosis_deg - got["LL"]) < 1e-9, mine.lumbar_lordosis_deg
 
 
+@pytest.mark.slow
 def test_pelvic_incidence_and_slope_give_the_tilt():
     got = measured(model("pelvis"))
     for k, v in {"PI": 55.0, "SS": 44.0, "PT": 11.0}.items():

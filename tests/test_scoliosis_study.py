@@ -47,8 +47,13 @@ def rows_of(age: int, label: str) -> pd.DataFrame:
 
 
 LABELS = (scoliosis.STRAIGHT, *(s[0].label() for s in scoliosis.spines()))
+#: the curve ``-m "not slow"`` keeps (the 12-year-old's 40 deg thoracic curve); all run in the
+#: full suite
+FAST_LABEL = "R40T5-T12"
 CASES = [
-    pytest.param(age, label, task, marks=[pytest.mark.slow] if age != 12 else [])
+    pytest.param(
+        age, label, task, marks=[] if (age, label) == (12, FAST_LABEL) else [pytest.mark.slow]
+    )
     for age in scoliosis.AGES
     for label in LABELS
     for task in scoliosis.TASKS

@@ -7,7 +7,7 @@ import json
 
 import numpy as np
 import pytest
-from conftest import SOURCE_MODELS, source_model
+from conftest import SOURCE_MODELS, slow_except, source_model
 from shipped_files import TOLERANCE, changed_bytes_in_place, text_problems
 
 from pedspine import data
@@ -75,7 +75,9 @@ def _import_texts(result) -> dict[str, str]:
     return {p.name: p.read_text(encoding="utf-8") for p in paths}
 
 
-@pytest.mark.parametrize("name", SOURCE_MODELS)
+@pytest.mark.parametrize(
+    "name", slow_except(SOURCE_MODELS, ["gait2354_simbody", "Christophy2012_lumbar_skeleton"])
+)
 def test_shipped_files_are_what_the_importer_writes(name, tmp_path):
     """Importing the source twice gives the same bytes; into an empty folder, the shipped files
     up to rounding (outside numbers byte for byte, every number within pedspine.number_text's

@@ -17,7 +17,7 @@ from functools import cache
 
 import numpy as np
 import pytest
-from conftest import requires_opensim
+from conftest import requires_opensim, slow_except
 from scipy.spatial.transform import Rotation
 
 from pedspine import Model, load_model
@@ -153,6 +153,7 @@ def test_ribs_sternum_and_shoulder_girdle_move_with_their_vertebrae(kind):
     assert worst < RIGID_TOL, f"{SEX} {AGE} {kind}: a carried body turned on its vertebra {worst}"
 
 
+@pytest.mark.slow
 def test_a_straight_spine_is_todays_model_byte_for_byte():
     """Zero LB and AR at every level (and a Cobb-0 curve) build the same URDF, sidecar and
     .osim as the sagittal-only recipe."""
@@ -198,7 +199,7 @@ def test_a_curve_is_measured_back(kind):
         )
 
 
-@pytest.mark.parametrize("kind", ["right", "left", "double"])
+@pytest.mark.parametrize("kind", slow_except(["right", "left", "double"], ["right", "left"]))
 def test_the_trunk_is_brought_back_over_the_pelvis(kind):
     """Compensation (docs/spine_alignment.md): the C7/T1 joint centre over the L5/S1 one and
     T1's endplate line level on the PA view, measured here from the placements; the levels
@@ -316,6 +317,7 @@ def test_a_left_curve_mirrors_a_right_ones_loads_within_1e_6():
 
 @requires_opensim
 @pytest.mark.opensim
+@pytest.mark.slow
 def test_opensim_measures_the_same_curve(tmp_path):
     """The scoliotic model's written .osim (write_model) in OpenSim 4.6 at its default pose:
     body placements equal the written URDF + sidecar's, and the Cobb angle measured on
@@ -336,6 +338,7 @@ def test_opensim_measures_the_same_curve(tmp_path):
     assert abs(cobb - RIGHT_40.cobb_deg) < COBB_TOL_DEG, f"OpenSim measures Cobb {cobb:.4f} deg"
 
 
+@pytest.mark.slow
 def test_a_spine_model_is_written_with_its_card(tmp_path):
     """write_model: the files of the model load_model builds, the card with the spine as
     measured back (the Cobb angle and rotation given, C7/T1 over the sacrum)."""

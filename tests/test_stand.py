@@ -156,6 +156,7 @@ def test_stand_refuses_a_model_it_cannot_stand(tmp_path, model, words):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_stand_exits_1_and_lists_the_problems_when_the_check_fails(tmp_path):
     # the cyclist model's rib coordinates (T6_r6R_X...) have no muscles that hold them in
     # standing: their reserves do the work, which result.check() reports

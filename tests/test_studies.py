@@ -142,7 +142,8 @@ def test_tma_is_the_left_right_mean_of_the_chosen_fascicles_over_relaxed(idp_rec
 
 
 @pytest.mark.parametrize(
-    "case", [("female", 6), pytest.param(("male", 14), marks=pytest.mark.slow)]
+    "case",
+    [pytest.param(c, marks=pytest.mark.slow) for c in (("female", 6), ("male", 14))],
 )
 def test_mtms_steps_and_exact_agree_within_one_step(case):
     """On two pediatric models: the interval-derived step protocol gives exactly the steps a
@@ -336,6 +337,7 @@ def test_fig5_marks_reserve_and_clamp_results_on_their_bars(idp_records):
     assert "idp_schultz_09" in schultz[8] and by_name[("female", schultz[8])].clamps
 
 
+@pytest.mark.slow
 def test_figure_legends_cover_no_panel(idp_records, ldc_records, prone_records):
     """fig4's legend covered the 12 kg panel's L5/S1 bars: every figure has one legend, above
     its panels, overlapping none of them."""

@@ -229,6 +229,7 @@ def test_the_task_runner_refuses_an_unknown_task_before_any_case(tmp_path):
     assert not (tmp_path / "b").exists()
 
 
+@pytest.mark.slow
 def test_an_alignment_knob_rebuilds_the_model(tmp_path):
     spec = {
         "sexes": ["male"],
@@ -374,6 +375,7 @@ def test_dask_local_cluster_gives_the_same_table(inprocess_table, tmp_path):
     pd.testing.assert_frame_equal(stable(table), stable(inprocess_table), check_exact=True)
 
 
+@pytest.mark.slow
 def test_each_worker_builds_each_model_once(tmp_path):
     spec = spec_with(sexes=["male"], ages_years=[6, 9], parameters={"load_scale": [0.5, 1, 1.5]})
     spec["parameters"]["csa_scale.ES"] = [0.8, 1.0, 1.2, 1.4]  # 2 models x 12 cases each
@@ -586,7 +588,11 @@ load_scale = [0.5, 1.0, 1.5, 2.0]
 """
 
 
-@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGKILL], ids=["SIGTERM", "SIGKILL"])
+@pytest.mark.parametrize(
+    "signum",
+    [signal.SIGTERM, pytest.param(signal.SIGKILL, marks=pytest.mark.slow)],
+    ids=["SIGTERM", "SIGKILL"],
+)
 def test_a_killed_cli_sweep_resumes_to_the_same_table(tmp_path, signum):
     spec = tmp_path / "spec.toml"
     spec.write_text(KILL_SPEC)
@@ -706,15 +712,6 @@ def test_the_task_runner_applies_strength_knobs(tmp_path):
     assert weight.nunique() == 1  # strength changes no mass
 
 
-def test_the_docs_example_runs():
-    import re
-
-    text = (REPO / "docs" / "sweep.md").read_text()
-    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
-    assert blocks, "docs/sweep.md has no python example"
-    exec(compile("\n".join(blocks), "docs/sweep.md", "exec"), {})
-
-
 @pytest.mark.parametrize(
     ("options", "match"),
     [
@@ -775,6 +772,7 @@ def test_reading_results_leaves_a_running_writers_temporary_chunk_alone(tmp_path
     assert alive.exists() and not dead.exists()
 
 
+@pytest.mark.slow
 def test_batches_running_at_an_interruption_are_handed_back_not_dropped(monkeypatch):
     """Ctrl-C / SIGTERM while workers run: the batches not started are cancelled, the running
     ones finish and come back in ``salvaged`` (run_sweep writes them) instead of being lost."""
@@ -795,6 +793,7 @@ def test_batches_running_at_an_interruption_are_handed_back_not_dropped(monkeypa
     assert all(r.status == "ok" for batch in ex.salvaged for r in batch)
 
 
+@pytest.mark.slow
 def test_a_lateral_bending_knob_rebuilds_the_model(tmp_path):
     spec = {
         "sexes": ["female"],

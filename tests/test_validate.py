@@ -65,6 +65,7 @@ def _chunks(out: Path) -> dict[str, float]:
     return {p.stem: p.stat().st_mtime_ns for p in (out / "records").glob("*.csv")}
 
 
+@pytest.mark.slow
 def test_an_interrupted_run_keeps_what_finished_and_a_rerun_does_the_rest(tmp_path):
     out = tmp_path / "out"
     models = "male:6,male:7,male:8,male:9,female:6"
@@ -100,7 +101,10 @@ def _named(html: str, kind: str) -> list[str]:
 @pytest.mark.parametrize(
     "models",
     # male:11,female:18 runs every study (strength, disc compression, IDP, muscle activity)
-    [pytest.param("male:10,female:10", marks=pytest.mark.slow), "male:11,female:18"],
+    [
+        pytest.param("male:10,female:10", marks=pytest.mark.slow),
+        pytest.param("male:11,female:18", marks=pytest.mark.slow),
+    ],
 )
 def test_the_report_is_regenerated_and_holds_every_figure_and_table_it_names(
     tmp_path, capsys, models
@@ -167,6 +171,7 @@ def _tables(out: Path) -> dict[str, bytes]:
     return {p.name: p.read_bytes() for p in sorted((out / "tables").glob("*.csv"))}
 
 
+@pytest.mark.slow
 def test_a_run_on_some_models_of_a_folder_reports_every_finished_model(tmp_path, capsys):
     """The selection decides what is computed, the folder what is reported: a run on one model
     of a fuller folder rewrites the same tables (byte for byte) and says what they cover."""
@@ -229,6 +234,7 @@ def test_validate_without_a_case_is_refused_before_any_work(tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow
 def test_a_chunk_of_an_earlier_records_format_is_recomputed(tmp_path):
     """Chunks written before the structured warning rows have no format row: the model runs
     again when selected (else its figures would lack the reserve and clamp marks)."""

@@ -159,6 +159,7 @@ def test_a_task_on_a_pediatric_model_is_drawn_with_its_solution(tmp_path, capsys
     assert "female_10" in page and "muscle activation" in page
 
 
+@pytest.mark.slow
 def test_an_age_sweep_animates_each_frame_on_its_own_model():
     """(q, result, model) frames: each frame is drawn from its own pediatric model, so the
     6-year-old's femur sits lower than the 18-year-old's."""
@@ -292,6 +293,7 @@ apical_rotation_deg = 15.0
 """
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "subject, title",
     [

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import requires_opensim, slow_except, source_model
+from conftest import requires_opensim, source_model
 
 from pedspine.osim import read_osim
 from pedspine.osim.writer import write_osim
@@ -155,10 +155,11 @@ def test_written_wraps_give_opensims_lengths_and_moment_arms(case):
     assert not c.failures, f"{len(c.failures)} differences: " + "; ".join(c.failures[:5])
 
 
-@pytest.mark.parametrize("n_poses", slow_except([3, N_POSES], [3]))
-def test_written_cyclist_wraps_give_opensims_lengths_and_moment_arms(n_poses):
-    """The cyclist model's 66 wrapping muscles (60 cylinders, 9 ellipsoids), 3 seeded poses
-    (20 in the slow run)."""
+@pytest.mark.slow
+def test_written_cyclist_wraps_give_opensims_lengths_and_moment_arms():
+    """The cyclist model's 66 wrapping muscles (60 cylinders, 9 ellipsoids) at 20 seeded poses
+    (17 s)."""
+    n_poses = N_POSES
     c = _geometry_differences(source_model("cyclistFullBodyMuscle"), n_poses)
     assert c.compared == 66 * n_poses and c.wrapped > c.compared // 4, (c.compared, c.wrapped)
     assert not c.failures, f"{len(c.failures)} differences: " + "; ".join(c.failures[:5])

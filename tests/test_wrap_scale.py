@@ -269,6 +269,7 @@ def _with_wraps(base):
 
 @requires_opensim
 @pytest.mark.opensim
+@pytest.mark.slow
 def test_pediatric_build_scales_the_base_models_wraps(monkeypatch):
     """A base model that carries wrap surfaces gives a pediatric model whose surfaces are scaled
     by their bodies' length factors, in its sidecar (format 2) and in its .osim as OpenSim reads

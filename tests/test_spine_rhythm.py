@@ -1,0 +1,177 @@
+"""The spine rhythm (pedspine.motion.spine_rhythm): shares from the reference paper's tables,
+the coupled model's kinematics, OpenSim 4.6 on the written .osim, and inverse kinematics of a
+child's trial synthesised from the model itself through the rhythm, with 1 mm marker noise.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import REPO
+from motion_data import DATA, REFERENCE_IK
+
+from pedspine.exceptions import InvalidValueError, UnknownNameError
+from pedspine.models.paper_tables import validation_posture_deg
+from pedspine.motion.inverse_kinematics import inverse_kinematics
+from pedspine.motion.marker_set import place_marker_set, read_marker_set
+from pedspine.motion.scale_tool import loaded_model
+from pedspine.motion.setup import CoordinateTask, InverseKinematicsSetup
+from pedspine.motion.spine_rhythm import (
+    REGIONS,
+    spine_rhythm,
+    uncoupled_values,
+    with_spine_rhythm,
+)
+from pedspine.motion.storage import read_storage
+from pedspine.motion.trc import MarkerTrajectories
+from pedspine.osim import read_osim
+
+CHILD = "male_10"
+LEVELS = {c for g in spine_rhythm("lumbar+thoracic").groups for c in g.coordinates}
+TASKS = {"FE": "Extension", "LB": "Lateral bending", "AR": "Axial rotation (twisting)"}
+SAME_TOL = 1e-12  # rad, m: the same numbers through another route
+NOISE_M = 1e-3  # standard deviation of each marker coordinate (issue 20: "1 mm noise")
+TARGET_RMS_DEG = 0.5  # issue 20: scale + IK recover the angles within 0.5 deg RMS
+#: coordinates no marker of the set resolves, held at their defaults by coordinate tasks (as
+#: an OpenSim set-up would): the abdomen bodies and the head's axial rotation (the vertex
+#: marker lies near its axis)
+HELD = ("Abs_FE", "Abs_LB", "Abs_AR", "T1_head_neck_AR")
+#: the synthetic trunk and arm motion over the trial (deg, one-sided sines); the legs and the
+#: pelvis follow OpenSim's IK of the Gait2354 walk
+MOTION_DEG = {
+    "L1_L2_FE": 4.0,
+    "T11_T12_LB": 2.0,
+    "T9_T10_AR": 3.0,
+    "T1_head_neck_FE": 5.0,
+    "shoulder_elv_r": 20.0,
+    "shoulder_elv_l": 20.0,
+    "elv_angle_r": 30.0,
+    "elv_angle_l": 30.0,
+    "elbow_flex_r": 30.0,
+    "elbow_flex_l": 30.0,
+}
+
+
+@pytest.mark.parametrize("regions", REGIONS)
+def test_the_rhythm_gives_the_papers_polga_postures(regions):
+    """Driven by the paper's own driver angles, the rhythm reproduces every level of the
+    paper's extension, lateral bending and twisting postures (Tables A6-A8)."""
+    rhythm = spine_rhythm(regions)
+    for group in rhythm.groups:
+        paper = validation_posture_deg("Polga", TASKS[group.direction])
+        values = rhythm.level_values({group.driver: np.deg2rad(paper[group.driver])})
+        for c in group.coordinates:
+            assert abs(values[c] - np.deg2rad(paper[c])) < SAME_TOL, (regions, c)
+        assert abs(sum(group.shares) - 1.0) < SAME_TOL, (regions, group.direction)
+        assert max(group.shares) == group.shares[group.coordinates.index(group.driver)]
+    assert len(rhythm.couplings()) == 51 - len(rhythm.drivers), regions
+
+
+def test_unknown_regions_and_models_without_a_spine_are_refused():
+    with pytest.raises(InvalidValueError, match="whole"):
+        spine_rhythm("lumbar")
+    gait = read_osim(REPO / "urdf" / "sources" / "gait2354_simbody.osim")
+    with pytest.raises(UnknownNameError, match="L5_S1_FE"):
+        with_spine_rhythm(gait)
+    osim = read_osim(REPO / "urdf" / "pediatric" / CHILD / f"{CHILD}.osim")
+    with pytest.raises(InvalidValueError, match="coupled"):
+        with_spine_rhythm(with_spine_rhythm(osim))
+
+
+@pytest.fixture(scope="module")
+def child():
+    """(the child's model, its rhythm model with the Gait2354 leg markers placed on it)."""
+    osim = read_osim(REPO / "urdf" / "pediatric" / CHILD / f"{CHILD}.osim")
+    legs = [
+        m
+        for m in read_marker_set(DATA / "gait2354_Scale_MarkerSet.xml")
+        if m.body.split("_")[0] in ("femur", "tibia", "calcn")
+    ]
+    osim = place_marker_set(osim, legs)
+    return loaded_model(osim), loaded_model(with_spine_rhythm(osim))
+
+
+def test_the_coupled_model_moves_as_the_model_at_the_level_values(child):
+    """Through the mimic joints, the rhythm model's bodies lie where the model without the
+    rhythm puts them at the levels' values (every body, a pose with all three drivers)."""
+    model, coupled = child
+    pose = {"L1_L2_FE": 0.2, "T11_T12_LB": -0.05, "T9_T10_AR": 0.08, "hip_flexion_r": 0.3}
+    q = coupled.configuration(pose)
+    every = coupled.coordinate_values(q)
+    values = uncoupled_values(coupled, [every[c] for c in coupled.independent_coordinates], model)
+    ours = coupled.body_placements(q)
+    theirs = model.body_placements(
+        model.configuration(dict(zip(model.independent_coordinates, values[0], strict=True)))
+    )
+    worst = max(float(np.abs(ours[b] - theirs[b]).max()) for b in model.bodies)
+    assert worst < SAME_TOL, f"{CHILD}: bodies differ by {worst:.3g}"
+
+
+def synthetic_trial(model, every: int = 5):
+    """(true values (n_frames, n_coordinates), the markers with noise): the walk's legs
+    and pelvis (OpenSim's IK of Gait2354 subject01, every ``every``-th frame) and
+    :data:`MOTION_DEG` on the trunk and arms, the markers of ``model`` at those poses."""
+    walk = read_storage(REFERENCE_IK)
+    rows = np.arange(0, len(walk.time_s), every)
+    times = walk.time_s[rows]
+    coords = model.independent_coordinates
+    values = np.array([[model.coordinate(c).default_si for c in coords]] * len(rows))
+    for j, c in enumerate(coords):
+        if c in walk.labels:
+            v = walk.column(c)[rows]
+            rotational = model.coordinate(c).motion == "rotational"
+            values[:, j] = np.deg2rad(v) if rotational and walk.in_degrees else v
+    phase = 2 * np.pi * (times - times[0]) / (times[-1] - times[0])
+    for k, (c, amplitude) in enumerate(MOTION_DEG.items()):
+        lo, hi = model.coordinate(c).range_si
+        sign = 1.0 if hi >= -lo else -1.0  # into the side the range allows
+        values[:, coords.index(c)] += sign * np.deg2rad(amplitude) * 0.5 * (1 + np.sin(phase + k))
+    names = [m.name for m in model.sidecar.markers if not m.name.startswith("sacral_endplate")]
+    positions = np.array(
+        [
+            [p[n] for n in names]
+            for p in (
+                model.marker_positions(model.configuration(dict(zip(coords, v, strict=True))))
+                for v in values
+            )
+        ]
+    )
+    noisy = positions + np.random.default_rng(2024).normal(0.0, NOISE_M, positions.shape)
+    return values, MarkerTrajectories(tuple(names), times, noisy, 60.0, "m")
+
+
+def ik_setup(trc: MarkerTrajectories) -> InverseKinematicsSetup:
+    tasks = tuple(CoordinateTask(c, 1.0, "default_value", 0.0) for c in HELD)
+    return InverseKinematicsSetup(
+        "synthetic", None, None, None, (float(trc.time_s[0]), float(trc.time_s[-1])),
+        dict.fromkeys(trc.names, 1.0), tasks, 1e-5, 20.0, "synthetic_ik.mot",
+        REPO / "synthetic_setup.xml",
+    )  # fmt: skip
+
+
+def test_a_childs_angles_are_recovered_through_the_rhythm(child):
+    """Markers of male_10 (its own 32 skin markers and Gait2354's thigh, shank and foot
+    markers) moving through the walk with the trunk following the rhythm, 1 mm noise: IK on
+    the rhythm model recovers every rotation within 0.5 deg RMS over all frames and
+    coordinates, each spine driver and the 51 level angles within 0.5 deg RMS (measured: 0.02
+    deg RMS over the levels; IK on the model without the rhythm fits the same markers as well,
+    1.5 mm RMS, with the levels 7.3 deg RMS off, 23 deg at worst)."""
+    _, coupled = child
+    truth, trc = synthetic_trial(coupled)
+    result = inverse_kinematics(coupled, ik_setup(trc), trc, limits="all")
+    coords = coupled.independent_coordinates
+    rotational = [j for j, c in enumerate(coords) if coupled.coordinate(c).motion == "rotational"]
+    error = np.rad2deg(result.values - truth)
+    overall = float(np.sqrt(np.mean(error[:, rotational] ** 2)))
+    assert overall < TARGET_RMS_DEG, f"{CHILD} walk: {overall:.3f} deg RMS over all rotations"
+    for driver in spine_rhythm().drivers:
+        rms = float(np.sqrt(np.mean(error[:, coords.index(driver)] ** 2)))
+        assert rms < TARGET_RMS_DEG, f"{CHILD} walk: spine driver {driver} {rms:.3f} deg RMS"
+    assert float(result.marker_rms_m.max()) < 2.5 * NOISE_M, result.marker_rms_m.max()
+    model, _ = child
+    levels = [j for j, c in enumerate(model.independent_coordinates) if c in LEVELS]
+    level_error = np.rad2deg(
+        uncoupled_values(coupled, result.values, model) - uncoupled_values(coupled, truth, model)
+    )[:, levels]
+    rms = float(np.sqrt(np.mean(level_error**2)))
+    assert rms < TARGET_RMS_DEG, f"{CHILD} walk: the 51 level angles {rms:.3f} deg RMS"
