@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import REPO
+from conftest import REPO, requires_opensim
 from motion_data import DATA, REFERENCE_IK
 
 from pedspine.exceptions import InvalidValueError, UnknownNameError
@@ -24,7 +24,7 @@ from pedspine.motion.spine_rhythm import (
 )
 from pedspine.motion.storage import read_storage
 from pedspine.motion.trc import MarkerTrajectories
-from pedspine.osim import read_osim
+from pedspine.osim import read_osim, write_osim_file
 
 CHILD = "male_10"
 LEVELS = {c for g in spine_rhythm("lumbar+thoracic").groups for c in g.coordinates}
@@ -36,7 +36,11 @@ TARGET_RMS_DEG = 0.5  # issue 20: scale + IK recover the angles within 0.5 deg R
 #: an OpenSim set-up would): the abdomen bodies and the head's axial rotation (the vertex
 #: marker lies near its axis)
 HELD = ("Abs_FE", "Abs_LB", "Abs_AR", "T1_head_neck_AR")
-#: the synthetic trunk and arm motion over the trial (deg, one-sided sines); the legs and the
+#: forearm rotation seen only through the two wrist markers (about 50 mm apart): 1 mm of noise
+#: leaves it about 1.6 deg off whatever the fit; checked against that limit, not the 0.5 deg
+FOREARM_ROTATIONS = {"pro_sup_r": ("rdr", "rdu"), "pro_sup_l": ("ldr", "ldu")}
+#: the synthetic trunk and arm motion over the trial (deg: between 0.2 and 1 times these, off
+#: the ranges' bounds); the legs and the
 #: pelvis follow OpenSim's IK of the Gait2354 walk
 MOTION_DEG = {
     "L1_L2_FE": 4.0,
@@ -49,6 +53,8 @@ MOTION_DEG = {
     "elv_angle_l": 30.0,
     "elbow_flex_r": 30.0,
     "elbow_flex_l": 30.0,
+    "pro_sup_r": 40.0,
+    "pro_sup_l": 40.0,
 }
 
 
@@ -80,7 +86,8 @@ def test_unknown_regions_and_models_without_a_spine_are_refused():
 
 @pytest.fixture(scope="module")
 def child():
-    """(the child's model, its rhythm model with the Gait2354 leg markers placed on it)."""
+    """(the child's model, its rhythm model, the rhythm model as read: both with the Gait2354
+    thigh, shank and foot markers placed on them)."""
     osim = read_osim(REPO / "urdf" / "pediatric" / CHILD / f"{CHILD}.osim")
     legs = [
         m
@@ -88,13 +95,20 @@ def child():
         if m.body.split("_")[0] in ("femur", "tibia", "calcn")
     ]
     osim = place_marker_set(osim, legs)
-    return loaded_model(osim), loaded_model(with_spine_rhythm(osim))
+    rhythm = with_spine_rhythm(osim)
+    return loaded_model(osim), loaded_model(rhythm), rhythm
+
+
+def written_child(child, folder):
+    """(model, rhythm model, the rhythm model written as .osim in ``folder``)."""
+    model, coupled, rhythm = child
+    return model, coupled, write_osim_file(rhythm, folder / f"{rhythm.name}.osim")
 
 
 def test_the_coupled_model_moves_as_the_model_at_the_level_values(child):
     """Through the mimic joints, the rhythm model's bodies lie where the model without the
     rhythm puts them at the levels' values (every body, a pose with all three drivers)."""
-    model, coupled = child
+    model, coupled, _ = child
     pose = {"L1_L2_FE": 0.2, "T11_T12_LB": -0.05, "T9_T10_AR": 0.08, "hip_flexion_r": 0.3}
     q = coupled.configuration(pose)
     every = coupled.coordinate_values(q)
@@ -109,7 +123,7 @@ def test_the_coupled_model_moves_as_the_model_at_the_level_values(child):
 
 def synthetic_trial(model, every: int = 5):
     """(true values (n_frames, n_coordinates), the markers with noise): the walk's legs
-    and pelvis (OpenSim's IK of Gait2354 subject01, every ``every``-th frame) and
+    and pelvis (OpenSim's IK of Gait2354 subject01, 61 frames: every ``every``-th) and
     :data:`MOTION_DEG` on the trunk and arms, the markers of ``model`` at those poses."""
     walk = read_storage(REFERENCE_IK)
     rows = np.arange(0, len(walk.time_s), every)
@@ -125,7 +139,7 @@ def synthetic_trial(model, every: int = 5):
     for k, (c, amplitude) in enumerate(MOTION_DEG.items()):
         lo, hi = model.coordinate(c).range_si
         sign = 1.0 if hi >= -lo else -1.0  # into the side the range allows
-        values[:, coords.index(c)] += sign * np.deg2rad(amplitude) * 0.5 * (1 + np.sin(phase + k))
+        values[:, coords.index(c)] += sign * np.deg2rad(amplitude) * (0.6 + 0.4 * np.sin(phase + k))
     names = [m.name for m in model.sidecar.markers if not m.name.startswith("sacral_endplate")]
     positions = np.array(
         [
@@ -151,27 +165,139 @@ def ik_setup(trc: MarkerTrajectories) -> InverseKinematicsSetup:
 
 def test_a_childs_angles_are_recovered_through_the_rhythm(child):
     """Markers of male_10 (its own 32 skin markers and Gait2354's thigh, shank and foot
-    markers) moving through the walk with the trunk following the rhythm, 1 mm noise: IK on
-    the rhythm model recovers every rotation within 0.5 deg RMS over all frames and
-    coordinates, each spine driver and the 51 level angles within 0.5 deg RMS (measured: 0.02
+    markers) moving through the walk (13 frames) with the trunk following the rhythm, 1 mm
+    noise: IK on the rhythm model recovers the rotations within 0.5 deg RMS over all frames and
+    coordinates (the forearm rotations within their markers' noise limit), each spine driver
+    and the 51 level angles within 0.5 deg RMS (measured: 0.02
     deg RMS over the levels; IK on the model without the rhythm fits the same markers as well,
     1.5 mm RMS, with the levels 7.3 deg RMS off, 23 deg at worst)."""
-    _, coupled = child
+    _, coupled, _ = child
     truth, trc = synthetic_trial(coupled)
     result = inverse_kinematics(coupled, ik_setup(trc), trc, limits="all")
     coords = coupled.independent_coordinates
-    rotational = [j for j, c in enumerate(coords) if coupled.coordinate(c).motion == "rotational"]
     error = np.rad2deg(result.values - truth)
+    rotational = [
+        j
+        for j, c in enumerate(coords)
+        if coupled.coordinate(c).motion == "rotational" and c not in FOREARM_ROTATIONS
+    ]
     overall = float(np.sqrt(np.mean(error[:, rotational] ** 2)))
-    assert overall < TARGET_RMS_DEG, f"{CHILD} walk: {overall:.3f} deg RMS over all rotations"
+    assert overall < TARGET_RMS_DEG, f"{CHILD} walk: {overall:.3f} deg RMS over the rotations"
+    marker = coupled.marker_positions(coupled.pose())
+    for c, (a, b) in FOREARM_ROTATIONS.items():
+        # two markers a baseline apart, each off by NOISE_M: about sqrt(2) NOISE_M / baseline
+        limit = 2.0 * np.rad2deg(np.sqrt(2.0) * NOISE_M / np.linalg.norm(marker[a] - marker[b]))
+        rms = float(np.sqrt(np.mean(error[:, coords.index(c)] ** 2)))
+        assert rms < limit, f"{CHILD} walk: {c} {rms:.3f} deg RMS (noise limit {limit:.2f})"
     for driver in spine_rhythm().drivers:
         rms = float(np.sqrt(np.mean(error[:, coords.index(driver)] ** 2)))
         assert rms < TARGET_RMS_DEG, f"{CHILD} walk: spine driver {driver} {rms:.3f} deg RMS"
     assert float(result.marker_rms_m.max()) < 2.5 * NOISE_M, result.marker_rms_m.max()
-    model, _ = child
+    model, _, _ = child
     levels = [j for j, c in enumerate(model.independent_coordinates) if c in LEVELS]
     level_error = np.rad2deg(
         uncoupled_values(coupled, result.values, model) - uncoupled_values(coupled, truth, model)
     )[:, levels]
     rms = float(np.sqrt(np.mean(level_error**2)))
     assert rms < TARGET_RMS_DEG, f"{CHILD} walk: the 51 level angles {rms:.3f} deg RMS"
+
+
+@requires_opensim
+@pytest.mark.opensim
+def test_opensim_holds_the_written_rhythm(child, tmp_path):
+    """The rhythm model written as .osim: with pedspine's level values OpenSim 4.6 finds its
+    CoordinateCouplerConstraints satisfied (position errors below 1e-12) and puts every marker
+    where pedspine does (1e-9 m)."""
+    _, coupled, path = written_child(child, tmp_path)
+    from pedspine.osim.peer import import_opensim
+
+    osim = import_opensim()
+    model = osim.Model(str(path))
+    state = model.initSystem()
+    pose = {"L1_L2_FE": 0.2, "T11_T12_LB": -0.05, "T9_T10_AR": 0.08, "hip_flexion_r": 0.3}
+    q = coupled.configuration(pose)
+    coordinates = model.getCoordinateSet()
+    for c, v in coupled.coordinate_values(q).items():
+        coordinates.get(c).setValue(state, v, False)
+    model.realizePosition(state)
+    errors = state.getQErr()
+    worst = max(abs(errors.get(i)) for i in range(errors.size()))
+    assert worst < 1e-12, f"{CHILD}: OpenSim's constraint errors up to {worst:.3g}"
+    markers = model.getMarkerSet()
+    ours = coupled.marker_positions(q)
+    off = max(
+        np.linalg.norm(np.array(list(markers.get(n).getLocationInGround(state).to_numpy())) - p)
+        for n, p in ours.items()
+    )
+    assert off < 1e-9, f"{CHILD}: markers {off:.3g} m from OpenSim's"
+
+
+#: OpenSim's IK: the frames compared (every 30th of the walk's 61: 3; OpenSim takes about 3 s
+#: a frame) and its accuracy (tighter than its default 1e-5, at which it stops a degree or more
+#: from its optimum at the forearms here)
+OPENSIM_EVERY = 30
+OPENSIM_ACCURACY = 1e-6
+SAME_MODEL_RMS_DEG = 0.5  # issue 20: pedspine IK and OpenSim IK of the same .osim agree
+OBJECTIVE_SLACK = 1e-9  # relative: pedspine's optimum is no worse than OpenSim's
+
+
+def opensim_ik(path, trc: MarkerTrajectories, coordinates) -> np.ndarray:
+    """OpenSim 4.6's InverseKinematicsSolver on the .osim at ``path``: every marker of ``trc``
+    weight 1, the :data:`HELD` coordinates at 0 weight 1, markers exactly as given (no file);
+    (n_frames, n) values of ``coordinates``."""
+    from pedspine.osim.peer import import_opensim
+
+    osim = import_opensim()
+    model = osim.Model(str(path))
+    table = osim.TimeSeriesTableVec3()
+    table.setColumnLabels(list(trc.names))
+    for k, time in enumerate(trc.time_s):
+        row = osim.RowVectorVec3(len(trc.names))
+        for j, x in enumerate(trc.positions_m[k]):
+            row[j] = osim.Vec3(*(float(v) for v in x))
+        table.appendRow(float(time), row)
+    weights = osim.SetMarkerWeights()
+    for name in trc.names:
+        weights.cloneAndAppend(osim.MarkerWeight(name, 1.0))
+    tasks = osim.SimTKArrayCoordinateReference()
+    for c in HELD:
+        task = osim.CoordinateReference(c, osim.Constant(0.0))
+        task.setWeight(1.0)
+        tasks.push_back(task)
+    state = model.initSystem()
+    solver = osim.InverseKinematicsSolver(
+        model, osim.MarkersReference(table, weights), tasks, float("inf")
+    )
+    solver.setAccuracy(OPENSIM_ACCURACY)
+    found = model.getCoordinateSet()
+    out = []
+    for k, time in enumerate(trc.time_s):
+        state.setTime(float(time))
+        solver.assemble(state) if k == 0 else solver.track(state)
+        out.append([found.get(c).getValue(state) for c in coordinates])
+    return np.array(out)
+
+
+@requires_opensim
+@pytest.mark.opensim
+@pytest.mark.slow
+def test_opensim_ik_of_the_written_rhythm_model_agrees(child, tmp_path):
+    """OpenSim's IK of the written rhythm model on the synthetic child trial (3 frames) and
+    pedspine's: the rotations within 0.5 deg RMS of each other, and pedspine's objective no
+    larger than OpenSim's at any frame (measured: 0.23 deg RMS, 1.7 deg at worst on a forearm
+    rotation, OpenSim's objective 0.1-1 % above pedspine's; OpenSim 10 s, pedspine 0.06 s;
+    at OpenSim's accuracy 1e-7 on 5 frames: 0.03 deg RMS, 23 s)."""
+    from pedspine.motion.inverse_kinematics import objective_of
+
+    _, coupled, path = written_child(child, tmp_path)
+    _, trc = synthetic_trial(coupled, every=OPENSIM_EVERY)
+    setup = ik_setup(trc)
+    ours = inverse_kinematics(coupled, setup, trc, limits="all").values
+    theirs = opensim_ik(path, trc, coupled.independent_coordinates)
+    coords = coupled.independent_coordinates
+    rotational = [j for j, c in enumerate(coords) if coupled.coordinate(c).motion == "rotational"]
+    d = np.rad2deg(ours - theirs)[:, rotational]
+    rms = float(np.sqrt(np.mean(d**2)))
+    assert rms < SAME_MODEL_RMS_DEG, f"{CHILD}: pedspine vs OpenSim IK {rms:.3f} deg RMS"
+    ratio = objective_of(coupled, setup, ours, trc) / objective_of(coupled, setup, theirs, trc)
+    assert (ratio <= 1 + OBJECTIVE_SLACK).all(), f"{CHILD}: objective / OpenSim's {ratio}"
