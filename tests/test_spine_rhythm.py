@@ -5,6 +5,8 @@ child's trial synthesised from the model itself through the rhythm, with 1 mm ma
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from conftest import REPO, requires_opensim
@@ -301,3 +303,110 @@ def test_opensim_ik_of_the_written_rhythm_model_agrees(child, tmp_path):
     assert rms < SAME_MODEL_RMS_DEG, f"{CHILD}: pedspine vs OpenSim IK {rms:.3f} deg RMS"
     ratio = objective_of(coupled, setup, ours, trc) / objective_of(coupled, setup, theirs, trc)
     assert (ratio <= 1 + OBJECTIVE_SLACK).all(), f"{CHILD}: objective / OpenSim's {ratio}"
+
+
+#: IK through the rhythm's expansion and through the coupled model's mimic joints: the same
+#: problem by two routes, solved to the same tolerance
+ROUTES_TOL_RAD = 1e-6
+
+
+@pytest.mark.parametrize("regions", REGIONS)
+def test_ik_with_a_rhythm_on_the_model_equals_ik_on_the_coupled_model(child, regions):
+    """``inverse_kinematics(model, ..., spine_rhythm=regions)`` on the model without couplers
+    gives every coordinate (the levels included) that IK on the model with the rhythm's
+    couplers written in (mimic joints) gives."""
+    model, _, _ = child
+    osim = read_osim(REPO / "urdf" / "pediatric" / CHILD / f"{CHILD}.osim")
+    legs = [
+        m
+        for m in read_marker_set(DATA / "gait2354_Scale_MarkerSet.xml")
+        if m.body.split("_")[0] in ("femur", "tibia", "calcn")
+    ]
+    coupled = loaded_model(with_spine_rhythm(place_marker_set(osim, legs), spine_rhythm(regions)))
+    _, trc = synthetic_trial(coupled, every=10)
+    setup = dataclasses.replace(ik_setup(trc), accuracy=1e-10)
+    expanded = inverse_kinematics(model, setup, trc, limits="all", spine_rhythm=regions)
+    mimic = inverse_kinematics(coupled, setup, trc, limits="all")
+    levels = uncoupled_values(coupled, mimic.values, model)
+    worst = float(np.abs(expanded.values - levels).max())
+    assert worst < ROUTES_TOL_RAD, f"{CHILD} {regions}: the two routes differ by {worst:.3g}"
+    assert expanded.coordinates == model.independent_coordinates
+
+
+def test_a_task_on_a_coupled_level_is_refused(child):
+    model, coupled, _ = child
+    _, trc = synthetic_trial(coupled, every=30)
+    setup = ik_setup(trc)
+    setup = dataclasses.replace(
+        setup, coordinate_tasks=(CoordinateTask("L3_L4_FE", 1.0, "default_value", 0.0),)
+    )
+    with pytest.raises(InvalidValueError, match="L3_L4_FE"):
+        inverse_kinematics(model, setup, trc, spine_rhythm="whole")
+
+
+def leg_marker_set(path):
+    """Gait2354's MarkerSet file without the markers on bodies the pediatric models name
+    otherwise (the torso's and the pelvis's: the models carry their own there)."""
+    import xml.etree.ElementTree as ET
+
+    tree = ET.parse(DATA / "gait2354_Scale_MarkerSet.xml")
+    for parent in tree.getroot().iter():
+        for marker in [m for m in parent if m.tag == "Marker"]:
+            body = marker.findtext("body") or marker.findtext("socket_parent_frame") or ""
+            body = body.strip().rsplit("/", 1)[-1]
+            if body.split("_")[0] not in ("femur", "tibia", "calcn"):
+                parent.remove(marker)
+    tree.write(path)
+    return path
+
+
+def test_a_childs_trial_runs_from_its_file_through_the_rhythm(child, tmp_path, capsys):
+    """``pedspine trial`` on a trial.toml for a 10-year-old boy (``sex``/``age_years``), his
+    markers in a .trc and the leg markers in a MarkerSet, ``[ik] spine_rhythm = "whole"``: the
+    64 markers are met to their noise and the written ``_ik.mot`` holds the walk's level
+    angles within 0.5 deg RMS."""
+    from pedspine.cli import main
+    from pedspine.motion.trc import trc_text
+
+    model, coupled, _ = child
+    truth, trc = synthetic_trial(coupled)
+    (tmp_path / "walk.trc").write_text(trc_text(trc), encoding="utf-8")
+    assert len(read_marker_set(leg_marker_set(tmp_path / "legs.xml"))) == 32
+    (tmp_path / "walk.toml").write_text(
+        '[model]\nsex = "male"\nage_years = 10\n'
+        '[files]\nmarkers = "walk.trc"\nmarker_set = "legs.xml"\n'
+        '[ik]\nspine_rhythm = "whole"\n',
+        encoding="utf-8",
+    )
+    assert main(["trial", str(tmp_path / "walk.toml")]) == 0, capsys.readouterr().err
+    printed = capsys.readouterr().out
+    rms_mm = float(printed.split("marker RMS mean ")[1].split(" mm")[0])
+    assert rms_mm < 2.5 * NOISE_M * 1e3, printed
+    written = read_storage(tmp_path / "walk_results" / "walk_ik.mot")
+    levels = sorted(LEVELS)
+    want = uncoupled_values(coupled, truth, model)
+    index = {c: j for j, c in enumerate(model.independent_coordinates)}
+    got = np.array([written.column(c) for c in levels]).T
+    error = got - np.rad2deg(want[:, [index[c] for c in levels]])
+    rms = float(np.sqrt(np.mean(error**2)))
+    assert rms < TARGET_RMS_DEG, f"{CHILD} trial: the 51 level angles {rms:.3f} deg RMS"
+
+
+def test_a_trials_unknown_rhythm_is_one_line(tmp_path, capsys):
+    from pedspine.cli import main
+
+    (tmp_path / "walk.trc").write_text("", encoding="utf-8")
+    (tmp_path / "walk.toml").write_text(
+        '[model]\nsex = "male"\nage_years = 10\n[files]\nmarkers = "walk.trc"\n'
+        '[ik]\nspine_rhythm = "thoracic"\n',
+        encoding="utf-8",
+    )
+    assert main(["trial", str(tmp_path / "walk.toml")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "spine_rhythm" in err and "lumbar+thoracic" in err, err
+
+
+def test_the_clis_rhythm_choices_are_the_modules():
+    from pedspine.motion.command import RHYTHM_REGIONS
+
+    assert RHYTHM_REGIONS == REGIONS

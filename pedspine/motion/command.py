@@ -110,7 +110,7 @@ def run_ik(args: argparse.Namespace) -> int:
     model = loaded_model(read_model_file(setup.path, setup.model_file, args.model))
     mot = output_path(setup.path.parent / setup.output_motion_file, args.out)
     csv_path = mot.with_suffix(".csv")
-    result = run_ik_setup(setup.path, model)
+    result = run_ik_setup(setup.path, model, spine_rhythm=args.spine_rhythm)
     result.write_mot(model, mot)
     result.write_csv(csv_path, trial=setup.name)
     print(
@@ -177,6 +177,11 @@ COMMANDS = {
 }
 
 
+#: pedspine.motion.spine_rhythm.REGIONS, written out: that module's imports would slow every
+#: command's start (tests/test_spine_rhythm.py checks they are the same)
+RHYTHM_REGIONS = ("whole", "lumbar+thoracic")
+
+
 def add_commands(sub) -> None:
     """Register ``scale``, ``ik`` and ``id``."""
     for name, (func, tool, writes) in COMMANDS.items():
@@ -190,6 +195,14 @@ def add_commands(sub) -> None:
         p.add_argument("setup", help=f"the {tool} set-up .xml")
         p.add_argument("--model", default=None, help="an .osim to use instead of the set-up's")
         p.add_argument("--out", default=None, help="write the outputs in this folder instead")
+        if name == "ik":
+            p.add_argument(
+                "--spine-rhythm",
+                choices=RHYTHM_REGIONS,
+                default=None,
+                help="the thoracolumbar levels follow the spine rhythm's drivers "
+                "(docs/motion.md; default: every coordinate free, as OpenSim)",
+            )
         p.set_defaults(func=func)
     p = sub.add_parser(
         "trial",

@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import InvalidValueError, MotionFileError, close_names
+from ..exceptions import InvalidValueError, MotionFileError, UnknownNameError, close_names
 from ..model import Model
 from ..outputs import write_file_atomically
 from .coordinates import motion_storage, pin_maps
@@ -108,15 +108,22 @@ class InverseKinematicsResult:
 
 @dataclass(frozen=True)
 class MarkerProblem:
-    """The per-model constants of the marker fit."""
+    """The per-model constants of the marker fit. The fit's variables are the model's
+    independent coordinates, or with a spine rhythm those it leaves free (``expand`` maps
+    them to every independent coordinate: values = expand @ free)."""
 
     frame_ids: np.ndarray  # Pinocchio frame of each marker's body
     locations_m: np.ndarray  # (n, 3) marker in its body frame
     weights: np.ndarray  # (n,)
-    task_index: np.ndarray  # coordinate-task coordinates (model order)
+    task_index: np.ndarray  # coordinate-task coordinates (index among the fit's variables)
     task_weights: np.ndarray
-    lower: np.ndarray
+    lower: np.ndarray  # (n_variables,)
     upper: np.ndarray
+    expand: np.ndarray | None = None  # (n_coordinates, n_variables); None: the identity
+
+    def coordinate_values(self, variables: np.ndarray) -> np.ndarray:
+        """The model's independent coordinates (..., n_coordinates) from the fit's variables."""
+        return variables if self.expand is None else variables @ self.expand.T
 
 
 def nearest_index(time_s: np.ndarray, t: float) -> int:
@@ -124,14 +131,41 @@ def nearest_index(time_s: np.ndarray, t: float) -> int:
     return int(np.argmin(np.abs(np.asarray(time_s) - t)))
 
 
+def rhythm_expansion(model: Model, rhythm) -> tuple[tuple[str, ...], np.ndarray]:
+    """(the coordinates a spine rhythm leaves free, the (n_coordinates, n_free) matrix that
+    gives every independent coordinate from them: a dependent level its share of its driver)."""
+    coords = model.independent_coordinates
+    couplings = rhythm.couplings()
+    for c in (*couplings, *rhythm.drivers):
+        if c not in coords:
+            raise UnknownNameError(
+                f"independent coordinate of {model.name!r} for the spine rhythm", c, coords
+            )
+    free = tuple(c for c in coords if c not in couplings)
+    expand = np.zeros((len(coords), len(free)))
+    for i, c in enumerate(coords):
+        driver, k = couplings.get(c, (c, 1.0))
+        expand[i, free.index(driver)] = k
+    return free, expand
+
+
 def marker_problem(
-    model: Model, names: list[str], weights: list[float], tasks, limits: str
+    model: Model, names: list[str], weights: list[float], tasks, limits: str, rhythm=None
 ) -> MarkerProblem:
-    """Constants of the fit: marker bodies and locations, weights, coordinate tasks, bounds."""
+    """Constants of the fit: marker bodies and locations, weights, coordinate tasks, bounds
+    (``rhythm``: a :class:`~pedspine.motion.spine_rhythm.SpineRhythm` the levels follow)."""
     by_name = {m.name: m for m in model.sidecar.markers}
     frame_ids = np.array([model.body_frame_id(by_name[n].link) for n in names], dtype=int)
     loc = np.array([by_name[n].location_m for n in names]).reshape(-1, 3)
-    coords = model.independent_coordinates
+    coords, expand = model.independent_coordinates, None
+    if rhythm is not None:
+        coords, expand = rhythm_expansion(model, rhythm)
+    for t in tasks:
+        if t[0] not in coords:
+            raise InvalidValueError(
+                f"coordinate task {t[0]!r}", "a level the spine rhythm couples",
+                "a task on a free coordinate (a rhythm's driver, not its other levels)",
+            )  # fmt: skip
     lo, hi = [], []
     for c in coords:
         spec = model.coordinate(c)
@@ -141,8 +175,9 @@ def marker_problem(
     t_index = np.array([coords.index(t[0]) for t in tasks], dtype=int)
     t_weights = np.array([t[1] for t in tasks], dtype=float)
     return MarkerProblem(
-        frame_ids, loc, np.asarray(weights, float), t_index, t_weights, np.array(lo), np.array(hi)
-    )
+        frame_ids, loc, np.asarray(weights, float), t_index, t_weights, np.array(lo),
+        np.array(hi), expand,
+    )  # fmt: skip
 
 
 class MarkerKinematics:
@@ -165,13 +200,15 @@ class MarkerKinematics:
         self.in_joint = np.einsum("kij,kj->ki", t[:, :3, :3], problem.locations_m) + t[:, :3, 3]
         self.moves = layout.moves_body[bodies][:, None, :]  # (n, 1, n_ext)
         self.fold = layout.column_to_coordinate  # (n_ext, n_coordinates)
+        if problem.expand is not None:  # the Jacobian's columns: the fit's variables
+            self.fold = self.fold @ problem.expand
         self.n_coordinates = self.fold.shape[1]
         self.q = np.zeros(self.pm.nq)
 
     def evaluate(self, values: np.ndarray, with_jacobian: bool = True):
         """(positions (n, 3), Jacobians (n, 3, n_coordinates) or None) at coordinate values."""
         pm, data = self.pm, self.data
-        self.q[self.index] = self.mult * values + self.offset
+        self.q[self.index] = self.mult * self.problem.coordinate_values(values) + self.offset
         if with_jacobian:
             pin.computeJointJacobians(pm, data, self.q)
         else:
@@ -201,7 +238,7 @@ def batch_kinematics(kin: MarkerKinematics, values: np.ndarray):
     placements = np.empty((n_f, len(kin.joints), 4, 4))
     jac = np.empty((n_f, 6, kin.fold.shape[0]))
     q = np.zeros((n_f, pm.nq))
-    q[:, kin.index] = values * kin.mult + kin.offset
+    q[:, kin.index] = kin.problem.coordinate_values(values) * kin.mult + kin.offset
     for f in range(n_f):
         pin.computeJointJacobians(pm, data, q[f])
         oMi = data.oMi.tolist()
@@ -387,6 +424,7 @@ def inverse_kinematics(
     limits: str = "clamped",
     gaps: str = "error",
     tolerance: float | None = None,
+    spine_rhythm=None,
 ) -> InverseKinematicsResult:
     """IK of a set-up's trial on ``model`` (markers from the set-up's ``marker_file`` unless
     given).
@@ -397,16 +435,28 @@ def inverse_kinematics(
             (left out of those frames, as OpenSim does).
         tolerance: largest change of a coordinate (rad, m) in the last step of a frame;
             ``None``: the set-up's ``accuracy`` (OpenSim's default 1e-5).
+        spine_rhythm: ``None`` (every coordinate free, as OpenSim on a model without
+            couplers), ``"whole"`` or ``"lumbar+thoracic"`` (or a
+            :class:`~pedspine.motion.spine_rhythm.SpineRhythm`): the thoracolumbar levels
+            follow the rhythm's drivers (:mod:`pedspine.motion.spine_rhythm`); the result
+            holds every level's value.
 
     Raises:
         MotionFileError: a marker of the set-up not in the model or the .trc, a gap (with
             ``gaps="error"``), a time range outside the trial, an unknown coordinate task.
     """
-    trial = prepare(model, setup, markers, limits, gaps)
+    if isinstance(spine_rhythm, str):
+        from .spine_rhythm import spine_rhythm as rhythm_named
+
+        spine_rhythm = rhythm_named(spine_rhythm)
+    trial = prepare(model, setup, markers, limits, gaps, spine_rhythm)
     kin, names, times = trial.kinematics, trial.markers, trial.time_s
     measured, present, refs = trial.measured_m, trial.present, trial.references
     tolerance = setup.accuracy if tolerance is None else tolerance
-    x = np.array([model.coordinate(c).default_si for c in model.independent_coordinates])
+    defaults = [model.coordinate(c).default_si for c in model.independent_coordinates]
+    x = np.array(defaults)
+    if kin.problem.expand is not None:  # the drivers' defaults (the levels' are 0 as theirs)
+        x = np.linalg.lstsq(kin.problem.expand, x, rcond=None)[0]
     values = np.empty((len(times), len(x)))
     iterations = np.zeros(len(times), dtype=int)
     filled = np.nan_to_num(measured)
@@ -438,8 +488,9 @@ def inverse_kinematics(
     errors = np.where(present, np.linalg.norm(pos - measured, axis=2), np.nan)
     coords = model.independent_coordinates
     return InverseKinematicsResult(
-        times, coords, values, tuple(names), errors, iterations, objective
-    )
+        times, coords, kin.problem.coordinate_values(values), tuple(names), errors, iterations,
+        objective,
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -455,7 +506,7 @@ class PreparedTrial:
 
 
 def prepare(
-    model: Model, setup: InverseKinematicsSetup, markers, limits: str, gaps: str
+    model: Model, setup: InverseKinematicsSetup, markers, limits: str, gaps: str, rhythm=None
 ) -> PreparedTrial:
     """Check the set-up against the model and the markers, before any solving."""
     if limits not in LIMITS:
@@ -480,7 +531,7 @@ def prepare(
     present = ~np.isnan(measured).any(axis=2)
     times = trc.time_s[frames]
     tasks, refs = task_references(model, setup, times)
-    problem = marker_problem(model, names, weights, tasks, limits)
+    problem = marker_problem(model, names, weights, tasks, limits, rhythm)
     return PreparedTrial(MarkerKinematics(model, problem), names, times, measured, present, refs)
 
 

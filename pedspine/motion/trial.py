@@ -20,6 +20,8 @@ The TOML file (paths relative to it)::
     [ik]
     time_range_s = [0.4, 1.6]          # optional (default: the set-up's, else all)
     marker_weights = { "R.ASIS" = 10 } # without ik_setup: these, 1 for every other marker
+    spine_rhythm = "whole"             # optional: the thoracolumbar levels follow the spine
+                                       #   rhythm ("whole" or "lumbar+thoracic"; default none)
     [filter]
     lowpass_cutoff_hz = 6.0            # the coordinates' low-pass for ID and SO (<0: none)
     [output]
@@ -54,7 +56,7 @@ SECTIONS = {
     "name": None,
     "model": ("osim", "shipped", "sex", "age_years", "height_m", "mass_kg"),
     "files": ("markers", "marker_set", "external_loads", "scale_setup", "ik_setup"),
-    "ik": ("time_range_s", "marker_weights"),
+    "ik": ("time_range_s", "marker_weights", "spine_rhythm"),
     "filter": ("lowpass_cutoff_hz",),
     "output": ("folder", "parquet"),
 }
@@ -77,6 +79,7 @@ class TrialSpec:
     folder: Path
     path: Path
     parquet: bool = False
+    spine_rhythm: str | None = None
 
 
 def _check_keys(path: Path, doc: dict) -> None:
@@ -148,6 +151,12 @@ def read_trial(path: str | Path) -> TrialSpec:
         ):
             raise MotionFileError(path, f"[ik] time_range_s = {time_range!r}", "[start, end] in s")
         time_range = (float(time_range[0]), float(time_range[1]))
+    rhythm = ik.get("spine_rhythm")
+    if rhythm is not None:
+        from .spine_rhythm import REGIONS
+
+        if rhythm not in REGIONS:
+            raise MotionFileError(path, f"[ik] spine_rhythm = {rhythm!r}", f"one of {REGIONS}")
     name = str(doc.get("name", path.stem))
     folder = path.parent / str(doc.get("output", {}).get("folder", f"{name}_results"))
     return TrialSpec(
@@ -164,6 +173,7 @@ def read_trial(path: str | Path) -> TrialSpec:
         folder=folder,
         path=path,
         parquet=bool(doc.get("output", {}).get("parquet", False)),
+        spine_rhythm=rhythm,
     )
 
 
@@ -287,7 +297,9 @@ def run_trial(spec: TrialSpec) -> TrialResult:
     model, scale = scaled_model(spec, model, osim)
     t1 = time.perf_counter()
     seconds["scale"] = t1 - t0
-    ik = inverse_kinematics(model, ik_setup_of(spec, model, markers), markers)
+    ik = inverse_kinematics(
+        model, ik_setup_of(spec, model, markers), markers, spine_rhythm=spec.spine_rhythm
+    )
     t2 = time.perf_counter()
     seconds["ik"] = t2 - t1
     # one filtering for ID and SO; frames outside the force plates' data left out
