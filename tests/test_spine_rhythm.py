@@ -156,8 +156,8 @@ def synthetic_trial(model, every: int = 5):
     return values, MarkerTrajectories(tuple(names), times, noisy, 60.0, "m")
 
 
-def ik_setup(trc: MarkerTrajectories) -> InverseKinematicsSetup:
-    tasks = tuple(CoordinateTask(c, 1.0, "default_value", 0.0) for c in HELD)
+def ik_setup(trc: MarkerTrajectories, held=HELD) -> InverseKinematicsSetup:
+    tasks = tuple(CoordinateTask(c, 1.0, "default_value", 0.0) for c in held)
     return InverseKinematicsSetup(
         "synthetic", None, None, None, (float(trc.time_s[0]), float(trc.time_s[-1])),
         dict.fromkeys(trc.names, 1.0), tasks, 1e-5, 20.0, "synthetic_ik.mot",
@@ -243,10 +243,10 @@ SAME_MODEL_RMS_DEG = 0.5  # issue 20: pedspine IK and OpenSim IK of the same .os
 OBJECTIVE_SLACK = 1e-9  # relative: pedspine's optimum is no worse than OpenSim's
 
 
-def opensim_ik(path, trc: MarkerTrajectories, coordinates) -> np.ndarray:
+def opensim_ik(path, trc: MarkerTrajectories, coordinates, weights=None, held=HELD):
     """OpenSim 4.6's InverseKinematicsSolver on the .osim at ``path``: every marker of ``trc``
-    weight 1, the :data:`HELD` coordinates at 0 weight 1, markers exactly as given (no file);
-    (n_frames, n) values of ``coordinates``."""
+    (weight 1 unless ``weights`` says), the ``held`` coordinates at 0 weight 1, markers
+    exactly as given (no file); (n_frames, n) values of ``coordinates``."""
     from pedspine.osim.peer import import_opensim
 
     osim = import_opensim()
@@ -258,17 +258,17 @@ def opensim_ik(path, trc: MarkerTrajectories, coordinates) -> np.ndarray:
         for j, x in enumerate(trc.positions_m[k]):
             row[j] = osim.Vec3(*(float(v) for v in x))
         table.appendRow(float(time), row)
-    weights = osim.SetMarkerWeights()
+    marker_weights = osim.SetMarkerWeights()
     for name in trc.names:
-        weights.cloneAndAppend(osim.MarkerWeight(name, 1.0))
+        marker_weights.cloneAndAppend(osim.MarkerWeight(name, (weights or {}).get(name, 1.0)))
     tasks = osim.SimTKArrayCoordinateReference()
-    for c in HELD:
+    for c in held:
         task = osim.CoordinateReference(c, osim.Constant(0.0))
         task.setWeight(1.0)
         tasks.push_back(task)
     state = model.initSystem()
     solver = osim.InverseKinematicsSolver(
-        model, osim.MarkersReference(table, weights), tasks, float("inf")
+        model, osim.MarkersReference(table, marker_weights), tasks, float("inf")
     )
     solver.setAccuracy(OPENSIM_ACCURACY)
     found = model.getCoordinateSet()
@@ -410,3 +410,75 @@ def test_the_clis_rhythm_choices_are_the_modules():
     from pedspine.motion.command import RHYTHM_REGIONS
 
     assert RHYTHM_REGIONS == REGIONS
+
+
+ARM_COORDINATES = ("shoulder_elv", "shoulder_rot", "elv_angle", "elbow_flex", "pro_sup")
+#: the trial's trunk markers (Gait2354's on its torso) placed where the adult model's own
+#: markers of the same landmarks are
+TRUNK_MARKERS = {"Sternum": "jug", "R.Acromium": "racr", "L.Acromium": "lacr", "Top.Head": "vertex"}
+ADULT_FRAMES = 3  # of the walk (0.4-1.6 s), evenly spread: OpenSim takes about 3 s a frame
+#: the walk has no arm markers: the arms held at their defaults as well (else OpenSim's
+#: assembler leaves an unseen clamped coordinate mid-range and pedspine at its default)
+ADULT_HELD = (
+    *HELD,
+    *(f"{c}_{side}" for side in "rl" for c in ARM_COORDINATES),
+)
+
+
+def adult_with_trial_markers():
+    """adult_male's .osim with the Gait2354 walk's markers: those of the pelvis and the legs
+    from Gait2354's MarkerSet (the base models' pelvis and legs are Gait2354's), the torso's at
+    the adult's own sternum, acromion and vertex markers."""
+    from pedspine.motion.marker_set import MarkerSpec
+
+    osim = read_osim(REPO / "urdf" / "base" / "adult_male" / "adult_male.osim")
+    gait = [m for m in read_marker_set(DATA / "gait2354_Scale_MarkerSet.xml") if m.body != "torso"]
+    own = {name: (body, location) for name, body, location in osim.markers}
+    trunk = [MarkerSpec(n, *own[m], False) for n, m in TRUNK_MARKERS.items()]
+    return place_marker_set(osim, [*gait, *trunk])
+
+
+@requires_opensim
+@pytest.mark.opensim
+@pytest.mark.slow
+def test_adult_ik_of_the_walk_through_the_rhythm_agrees_with_opensim(tmp_path):
+    """The full-body spine model (adult_male, the walk's markers placed on it, the ``whole``
+    rhythm written in): pedspine's IK of OpenSim's Gait2354 walk (subject01, 3 frames, the
+    set-up's marker weights, OpenSim's clamped limits; the unscaled model meets the markers to
+    about 40 mm RMS) and OpenSim 4.6's IK of the written .osim agree within 0.5 deg RMS,
+    pedspine's objective no larger at any frame (measured: 0.007 deg RMS, 0.017 at worst;
+    OpenSim 4.9 s)."""
+    from pedspine.motion.inverse_kinematics import objective_of
+    from pedspine.motion.setup import read_ik_setup
+    from pedspine.motion.trc import read_trc
+
+    rhythm = with_spine_rhythm(adult_with_trial_markers())
+    path = write_osim_file(rhythm, tmp_path / f"{rhythm.name}.osim")
+    coupled = loaded_model(rhythm)
+    walk = read_trc(DATA / "subject01_walk1.trc")
+    inside = np.flatnonzero((walk.time_s >= 0.4) & (walk.time_s <= 1.6))
+    rows = inside[np.linspace(0, len(inside) - 1, ADULT_FRAMES).round().astype(int)]
+    trc = MarkerTrajectories(walk.names, walk.time_s[rows], walk.positions_m[rows], 60.0, "m")
+    weights = read_ik_setup(DATA / "subject01_Setup_IK.xml").marker_weights
+    model_markers = {m.name for m in coupled.sidecar.markers}
+    setup = dataclasses.replace(
+        ik_setup(trc, ADULT_HELD),
+        marker_weights={n: w for n, w in weights.items() if n in model_markers and w > 0},
+    )
+    tracked = MarkerTrajectories(
+        tuple(setup.marker_weights), trc.time_s,
+        trc.positions_m[:, [trc.names.index(n) for n in setup.marker_weights]], 60.0, "m",
+    )  # fmt: skip
+    ours = inverse_kinematics(coupled, setup, tracked).values
+    theirs = opensim_ik(
+        path, tracked, coupled.independent_coordinates, setup.marker_weights, ADULT_HELD
+    )
+    coords = coupled.independent_coordinates
+    rotational = [j for j, c in enumerate(coords) if coupled.coordinate(c).motion == "rotational"]
+    d = np.rad2deg(ours - theirs)[:, rotational]
+    rms = float(np.sqrt(np.mean(d**2)))
+    assert rms < SAME_MODEL_RMS_DEG, f"adult_male walk: pedspine vs OpenSim IK {rms:.3f} deg RMS"
+    ratio = objective_of(coupled, setup, ours, tracked) / objective_of(
+        coupled, setup, theirs, tracked
+    )
+    assert (ratio <= 1 + OBJECTIVE_SLACK).all(), f"adult_male walk: objective / OpenSim's {ratio}"
