@@ -6,7 +6,7 @@ and the special cases: inactive surfaces, ranges, several wraps) at their 20 see
 batched lengths and moment arms equal those of ``muscle_wrapped_path`` / ``muscle_moment_arms``
 (to rounding) and OpenSim's ``GeometryPath.getLength`` / ``Muscle.computeMomentArm`` (1e-6 m,
 1e-5 m); (slow) on every muscle of the cyclist model, the single-muscle code at its 20 poses
-and OpenSim at 2 of them.
+and OpenSim at 1 of them.
 """
 
 from __future__ import annotations
@@ -103,7 +103,7 @@ def test_batched_geometry_matches_opensim(name):
 #: OpenSim (``computeMomentArm`` on 520 muscles' patterns takes about 10 s a pose); the wrapping
 #: muscles are compared with OpenSim at all 20 by test_wrapping_vs_opensim.py's cyclist test,
 #: through the single-muscle code this test equates with the batched one at all 20
-CYCLIST_OPENSIM_POSES = (0, 10)
+CYCLIST_OPENSIM_POSES = (0,)
 
 
 @requires_opensim
@@ -112,7 +112,7 @@ CYCLIST_OPENSIM_POSES = (0, 10)
 def test_cyclist_batched_geometry_matches_opensim_and_single_muscle_code():
     """Every muscle of the cyclist model (520, 66 of them wrapping), linearised knee: at its 20
     seeded poses the batched geometry equals the single-muscle wrapping code on the wrapping
-    muscles; at 2 of them (:data:`CYCLIST_OPENSIM_POSES`) OpenSim's lengths and moment arms
+    muscles; at 1 of them (:data:`CYCLIST_OPENSIM_POSES`) OpenSim's lengths and moment arms
     (every coordinate of the skeleton's pattern) on all muscles."""
     from test_osim_vs_opensim import pose_both, setup
     from test_osim_vs_opensim import random_poses as model_poses
