@@ -14,6 +14,7 @@ from motion_data import DATA, REFERENCE_IK
 
 from pedspine.exceptions import InvalidValueError, UnknownNameError
 from pedspine.models.paper_tables import validation_posture_deg
+from pedspine.motion.coordinates import coordinate_table
 from pedspine.motion.inverse_kinematics import inverse_kinematics
 from pedspine.motion.marker_set import place_marker_set, read_marker_set
 from pedspine.motion.scale_tool import loaded_model
@@ -25,6 +26,7 @@ from pedspine.motion.spine_rhythm import (
     with_spine_rhythm,
 )
 from pedspine.motion.storage import read_storage
+from pedspine.motion.synthetic import marker_trajectories
 from pedspine.motion.trc import MarkerTrajectories
 from pedspine.osim import read_osim, write_osim_file
 
@@ -130,30 +132,18 @@ def synthetic_trial(model, every: int = 5):
     walk = read_storage(REFERENCE_IK)
     rows = np.arange(0, len(walk.time_s), every)
     times = walk.time_s[rows]
+    values = coordinate_table(model, walk)[rows]
     coords = model.independent_coordinates
-    values = np.array([[model.coordinate(c).default_si for c in coords]] * len(rows))
-    for j, c in enumerate(coords):
-        if c in walk.labels:
-            v = walk.column(c)[rows]
-            rotational = model.coordinate(c).motion == "rotational"
-            values[:, j] = np.deg2rad(v) if rotational and walk.in_degrees else v
     phase = 2 * np.pi * (times - times[0]) / (times[-1] - times[0])
     for k, (c, amplitude) in enumerate(MOTION_DEG.items()):
         lo, hi = model.coordinate(c).range_si
         sign = 1.0 if hi >= -lo else -1.0  # into the side the range allows
         values[:, coords.index(c)] += sign * np.deg2rad(amplitude) * (0.6 + 0.4 * np.sin(phase + k))
     names = [m.name for m in model.sidecar.markers if not m.name.startswith("sacral_endplate")]
-    positions = np.array(
-        [
-            [p[n] for n in names]
-            for p in (
-                model.marker_positions(model.configuration(dict(zip(coords, v, strict=True))))
-                for v in values
-            )
-        ]
+    trc = marker_trajectories(
+        model, times, values, markers=names, noise_m=NOISE_M, seed=2024, data_rate_hz=60.0
     )
-    noisy = positions + np.random.default_rng(2024).normal(0.0, NOISE_M, positions.shape)
-    return values, MarkerTrajectories(tuple(names), times, noisy, 60.0, "m")
+    return values, trc
 
 
 def ik_setup(trc: MarkerTrajectories, held=HELD) -> InverseKinematicsSetup:
