@@ -13,6 +13,11 @@ the ground reactions and static optimisation of every frame, beside OpenSim's Sc
 ID tools and its StaticOptimization (AnalyzeTool) timed on a few frames (its per-frame time
 times the frame count is printed as an estimate, marked so).
 
+Then the whole trial on a pediatric model: male_10 (its shipped .osim with Gait2354's leg
+markers) walking through the walk's joint angles, its markers synthesised with 1 mm noise
+(pedspine.motion.synthetic), IK through the spine rhythm, ID, static optimisation and the
+spinal loads of every frame (no ground reactions: the pelvis reserves carry the body).
+
 Targets (issue 20): IK of the 151-frame walk at least 20x faster than OpenSim's
 InverseKinematicsTool; the whole trial on a pediatric model in under 5 s on one core.
 
@@ -122,6 +127,53 @@ def time_whole_trial(folder: Path) -> tuple[float, dict[str, float], int]:
     return time.perf_counter() - t0, result.seconds, len(result.ik.time_s)
 
 
+def child_trial(folder: Path):
+    """A 10-year-old boy's walk as a trial: male_10's shipped .osim with Gait2354's thigh,
+    shank and foot markers written to ``folder``, his 64 markers synthesised (1 mm noise) from
+    the walk's joint angles (OpenSim's IK of subject01, 61 frames), no ground reactions."""
+    from pedspine.motion.coordinates import coordinate_table
+    from pedspine.motion.marker_set import place_marker_set, read_marker_set
+    from pedspine.motion.scale_tool import loaded_model
+    from pedspine.motion.storage import read_storage
+    from pedspine.motion.synthetic import marker_trajectories
+    from pedspine.motion.trc import trc_text
+    from pedspine.osim import read_osim, write_osim_file
+
+    legs = [
+        m
+        for m in read_marker_set(DATA / "gait2354_Scale_MarkerSet.xml")
+        if m.body.split("_")[0] in ("femur", "tibia", "calcn")
+    ]
+    osim = place_marker_set(
+        read_osim(REPO / "urdf" / "pediatric" / "male_10" / "male_10.osim"), legs
+    )
+    model_path = write_osim_file(osim, folder / "male_10_markers.osim")
+    model = loaded_model(osim)
+    walk = read_storage(DATA / "OutputReference" / "subject01_walk1_ik.mot")
+    names = [m.name for m in model.sidecar.markers if not m.name.startswith("sacral_endplate")]
+    trc = marker_trajectories(
+        model, walk.time_s, coordinate_table(model, walk), markers=names, noise_m=1e-3,
+        data_rate_hz=60.0,
+    )  # fmt: skip
+    (folder / "child.trc").write_text(trc_text(trc), encoding="utf-8")
+    return model_path, folder / "child.trc", len(walk.time_s)
+
+
+def time_child_trial(folder: Path) -> tuple[float, dict[str, float], int]:
+    """(seconds, seconds per step, frames) of ``pedspine trial`` on :func:`child_trial`: IK
+    through the spine rhythm, ID, static optimisation and spinal loads of every frame."""
+    from pedspine.motion.trial import TrialSpec, run_trial
+
+    model_path, trc, _ = child_trial(folder)
+    spec = TrialSpec(
+        "child_walk", {"osim": model_path}, trc, None, None, None, None, None, {}, 6.0,
+        folder / "child", folder / "child.toml", spine_rhythm="whole",
+    )  # fmt: skip
+    t0 = time.perf_counter()
+    result = run_trial(spec)
+    return time.perf_counter() - t0, result.seconds, len(result.ik.time_s)
+
+
 def time_opensim_scale_and_so(folder: Path) -> tuple[float, float, int]:
     """(ScaleTool seconds, StaticOptimization seconds, its frames) of OpenSim."""
     sys.path.insert(0, str(REPO / "tests"))
@@ -166,6 +218,7 @@ def main(argv: list[str] | None = None) -> int:
         ours_ik, ours_id, n = time_pedspine(model, args.repeat)
         theirs_ik, theirs_id = time_opensim(folder, args.repeat)
         trial_s, steps, n_trial = time_whole_trial(folder)
+        child_s, child_steps, n_child = time_child_trial(folder)
         (folder / "so").mkdir()
         osim_scale_s, osim_so_s, n_so = time_opensim_scale_and_so(folder)
     ratio = theirs_ik / ours_ik
@@ -187,10 +240,15 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  OpenSim  ScaleTool {osim_scale_s:.2f} s, StaticOptimization {per_frame * 1e3:.0f} ms "
           f"per frame ({n_so} frames timed); whole trial estimated {estimate:.1f} s "
           f"({estimate / trial_s:.0f}x)")  # fmt: skip
+    verdict = "met" if child_s < WHOLE_TRIAL_TARGET_S else "NOT met"
     print(
-        f"  pediatric model, target < {WHOLE_TRIAL_TARGET_S:.0f} s: NOT met (not timed here: "
-        "IK of the 87-coordinate pediatric models from their 34 markers does not converge "
-        "yet, see docs/motion.md)"
+        f"Whole trial on a pediatric model (male_10, {n_child} frames of synthetic markers, "
+        "spine rhythm, no ground reactions; model loading included):"
+    )
+    print(
+        f"  pedspine {child_s:6.2f} s ("
+        + ", ".join(f"{k} {v:.2f}" for k, v in child_steps.items())
+        + f"); target < {WHOLE_TRIAL_TARGET_S:.0f} s: {verdict}"
     )
     return 0
 

@@ -127,7 +127,7 @@ def test_the_coupled_model_moves_as_the_model_at_the_level_values(child):
 
 def synthetic_trial(model, every: int = 5):
     """(true values (n_frames, n_coordinates), the markers with noise): the walk's legs
-    and pelvis (OpenSim's IK of Gait2354 subject01, 61 frames: every ``every``-th) and
+    and pelvis (OpenSim's IK of Gait2354 subject01, 73 frames: every ``every``-th) and
     :data:`MOTION_DEG` on the trunk and arms, the markers of ``model`` at those poses."""
     walk = read_storage(REFERENCE_IK)
     rows = np.arange(0, len(walk.time_s), every)
@@ -157,7 +157,7 @@ def ik_setup(trc: MarkerTrajectories, held=HELD) -> InverseKinematicsSetup:
 
 def test_a_childs_angles_are_recovered_through_the_rhythm(child):
     """Markers of male_10 (its own 32 skin markers and Gait2354's thigh, shank and foot
-    markers) moving through the walk (13 frames) with the trunk following the rhythm, 1 mm
+    markers) moving through the walk (15 frames) with the trunk following the rhythm, 1 mm
     noise: IK on the rhythm model recovers the rotations within 0.5 deg RMS over all frames and
     coordinates (the forearm rotations within their markers' noise limit), each spine driver
     and the 51 level angles within 0.5 deg RMS (measured: 0.02
@@ -224,7 +224,7 @@ def test_opensim_holds_the_written_rhythm(child, tmp_path):
     assert off < 1e-9, f"{CHILD}: markers {off:.3g} m from OpenSim's"
 
 
-#: OpenSim's IK: the frames compared (every 30th of the walk's 61: 3; OpenSim takes about 3 s
+#: OpenSim's IK: the frames compared (every 30th of the walk's 73: 3; OpenSim takes about 3 s
 #: a frame) and its accuracy (tighter than its default 1e-5, at which it stops a degree or more
 #: from its optimum at the forearms here)
 OPENSIM_EVERY = 30
