@@ -46,9 +46,29 @@ def reference_factors() -> dict[str, float]:
     }
 
 
-@pytest.fixture(scope="module")
-def both(tmp_path_factory):
-    """(pedspine ScaleResult, OpenSim's scaled model, its state, the folder) on one model."""
+#: the per-axis variant of the set-up: the pelvis measurement scales the pelvis along Z only
+#: (its width), the torso measurement the torso along Y only (its height), the foot
+#: measurement the calcanei along X and Z (OpenSim's non-uniform ScaleSet entries; the other
+#: axes keep 1). Not the femurs and tibias: the set-up's manual scales, applied after the
+#: measurements, set them uniformly.
+PER_AXIS_EDITS = (("pelvis", " Z "), ("torso", " Y "), ("calcn_r", " X Z "), ("calcn_l", " X Z "))
+
+
+def per_axis_setup(text: str) -> str:
+    """The set-up's XML with :data:`PER_AXIS_EDITS` applied to its BodyScales."""
+    root = ET.fromstring(text)
+    for body, axes in PER_AXIS_EDITS:
+        found = [b for b in root.iter("BodyScale") if b.get("name") == body]
+        assert found, body
+        for b in found:
+            b.find("axes").text = axes
+    return ET.tostring(root, encoding="unicode")
+
+
+@pytest.fixture(scope="module", params=["uniform", "per_axis"])
+def both(tmp_path_factory, request):
+    """(pedspine ScaleResult, OpenSim's scaled model, its state, the folder) on one model:
+    OpenSim's example set-up, or its per-axis variant (:data:`PER_AXIS_EDITS`)."""
     from test_osim_vs_opensim import linearise
 
     from pedspine.motion.scale_tool import scale_tool
@@ -62,6 +82,9 @@ def both(tmp_path_factory):
     linearise(source, report, tmp / "gait2354_simbody.osim")
     for f in (SCALE_SETUP, MARKER_SET, STATIC_TRC):
         shutil.copy(f, tmp / f.name)
+    if request.param == "per_axis":
+        text = per_axis_setup(SCALE_SETUP.read_text(encoding="utf-8"))
+        (tmp / SCALE_SETUP.name).write_text(text, encoding="utf-8")
     osim = import_opensim()
     osim.ScaleTool(str(tmp / SCALE_SETUP.name)).run()
     theirs = osim.Model(str(tmp / "subject01_simbody.osim"))
@@ -72,7 +95,9 @@ def both(tmp_path_factory):
 
 
 def test_scale_factors_equal_opensims_reference(both):
-    ours = both[0]
+    ours, tmp = both[0], both[3]
+    if (tmp / SCALE_SETUP.name).read_bytes() != SCALE_SETUP.read_bytes():
+        pytest.skip("the per-axis variant of the set-up: OutputReference is of the example's")
     for body, expected in reference_factors().items():
         got = ours.scales[body]
         assert np.all(np.abs(got - expected) < FACTOR_TOL), (
@@ -92,6 +117,13 @@ def test_scale_factors_equal_opensims_run(both):
         assert np.allclose(got, expected, rtol=0, atol=PRINTED_REL_TOL * expected.max()), (
             f"Gait2354 subject01: scale of {body} {got} vs OpenSim's {expected}"
         )
+    per_axis = (tmp / SCALE_SETUP.name).read_bytes() != SCALE_SETUP.read_bytes()
+    for body, _ in PER_AXIS_EDITS:
+        distinct = np.unique(ours.scales[body].round(9)).size
+        assert (distinct > 1) == per_axis, (
+            f"Gait2354 subject01 ({'per-axis' if per_axis else 'uniform'} set-up): "
+            f"{body} scaled {ours.scales[body]}"
+        )
 
 
 def test_masses_and_inertias_equal_opensims(both):
@@ -101,10 +133,16 @@ def test_masses_and_inertias_equal_opensims(both):
         name = body.getName()
         b = ours.osim.bodies[name]
         assert b.mass_kg == pytest.approx(body.getMass(), rel=MASS_REL_TOL), f"mass of {name}"
-        moments = body.getInertia().getMoments()
+        inertia = body.getInertia()
+        moments, products = inertia.getMoments(), inertia.getProducts()
         expected = np.array([moments[i] for i in range(3)])
         assert np.allclose(np.diag(b.inertia_kg_m2), expected, rtol=1e-7, atol=0), (
             f"Gait2354 subject01: inertia of {name} {np.diag(b.inertia_kg_m2)} vs {expected}"
+        )
+        ours_products = b.inertia_kg_m2[[0, 0, 1], [1, 2, 2]]
+        expected = np.array([products[i] for i in range(3)])
+        assert np.allclose(ours_products, expected, rtol=1e-7, atol=1e-12), (
+            f"Gait2354 subject01: products of inertia of {name} {ours_products} vs {expected}"
         )
 
 

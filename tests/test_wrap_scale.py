@@ -243,8 +243,8 @@ def test_per_axis_factors_are_checked_before_any_work():
     path = Path(tempfile.mkdtemp(prefix="pedspine-wrap-scale-")) / "c.osim"
     path.write_text(wrap_model_text(*kind_case("sphere")))
     model = read_osim(path)
-    with pytest.raises(InvalidValueError, match="mass_length2"):
-        scale_bodies(model, {"thigh": (1.0, 1.1, 1.0)}, inertia_rule="mass_length2")
+    with pytest.raises(InvalidValueError, match="inertia_rule"):
+        scale_bodies(model, {"thigh": (1.0, 1.1, 1.0)}, inertia_rule="volume")
     with pytest.raises(InvalidValueError, match="thigh"):
         scale_bodies(model, {"thigh": (1.0, 1.1)})
     with pytest.raises(InvalidValueError, match="thigh"):

@@ -9,8 +9,9 @@ semantics (opensim-core ``ScaleTool``, ``ModelScaler``, ``MarkerPlacer``):
 3. the bodies scaled (:func:`pedspine.osim.scale.scale_bodies`), the masses set so that the
    total is the set-up's mass: with ``preserve_mass_distribution`` each body's mass times one
    factor, without it first times the product of its three factors (as ``Model::scale``);
-   inertia ``I * m_new / m_old * s**2``; muscles' optimal fibre and tendon slack lengths times
-   their path length ratio in the default pose;
+   inertia ``I * m_new / m_old * s**2`` (a body scaled differently on its axes: OpenSim's
+   cylinder rule, :func:`pedspine.osim.scale.length2_inertia`); muscles' optimal fibre and
+   tendon slack lengths times their path length ratio in the default pose;
 4. **marker placement**: one IK frame of the static trial averaged over the placer's time
    range (rows within the range, as ``TimeSeriesTable::averageRow``), weighted by the placer's
    IKTaskSet (markers of the model and the file without a task: weight 1, OpenSim's default),
@@ -20,8 +21,7 @@ semantics (opensim-core ``ScaleTool``, ``ModelScaler``, ``MarkerPlacer``):
 A measurement's BodyScale naming a body the model lacks is ignored, as OpenSim does (set-ups
 often name patellae). pedspine's choices: a measurement's marker missing from the model or the
 file, or with a gap in the frames averaged, is an error (OpenSim warns and skips the
-measurement); a body scaled by different factors on its axes is an error (pedspine scales
-bodies uniformly).
+measurement).
 """
 
 from __future__ import annotations
@@ -45,6 +45,7 @@ from .trc import MarkerTrajectories, read_trc
 
 #: IK accuracy of the static pose fit (rad, m): tighter than OpenSim's assembler default
 PLACER_TOLERANCE = 1e-9
+#: three factors of a body this close (relative) are taken as one
 UNIFORM_REL_TOL = 1e-12
 
 
@@ -134,33 +135,30 @@ def _check_body(setup: ScaleSetup, osim: OsimModel, body: str, what: str) -> Non
         )  # fmt: skip
 
 
-def uniform_factors(setup: ScaleSetup, scales: dict[str, np.ndarray]) -> dict[str, float]:
-    """Body -> its one factor (MotionFileError for a body scaled differently on its axes)."""
-    out = {}
+def body_factors(scales: dict[str, np.ndarray]) -> dict[str, float | np.ndarray]:
+    """Body -> its one factor, or its three where they differ (OpenSim's non-uniform ScaleSet
+    entry: pedspine.osim.scale scales such a body per axis, as OpenSim's Model.scale)."""
+    out: dict[str, float | np.ndarray] = {}
     for body, s in scales.items():
-        if not np.allclose(s, s[0], rtol=UNIFORM_REL_TOL, atol=0.0):
-            raise MotionFileError(
-                setup.path, f"scale factors {tuple(s.round(6))} of body {body!r}",
-                "one factor on all three axes (pedspine scales bodies uniformly)",
-            )  # fmt: skip
         if body != "ground":
-            out[body] = float(s[0])
+            uniform = np.allclose(s, s[0], rtol=UNIFORM_REL_TOL, atol=0.0)
+            out[body] = float(s[0]) if uniform else np.array(s, dtype=float)
     return out
 
 
-def scaled_masses_kg(
-    osim: OsimModel, factors: dict[str, float], mass_kg: float, preserve: bool
-) -> dict[str, float]:
-    """Body masses after scaling, as ``Model::scale``: times s**3 unless the distribution is
-    preserved, then all times one factor so that the total is ``mass_kg`` (if > 0)."""
-    masses = {n: b.mass_kg * (1.0 if preserve else factors[n] ** 3) for n, b in osim.bodies.items()}
+def scaled_masses_kg(osim: OsimModel, factors: dict, mass_kg: float, preserve: bool) -> dict:
+    """Body masses after scaling, as ``Model::scale``: times s**3 (sx sy sz per axis) unless
+    the distribution is preserved, then all times one factor so that the total is ``mass_kg``
+    (if > 0)."""
+    volume = {n: float(abs(np.prod(np.broadcast_to(factors[n], 3)))) for n in osim.bodies}
+    masses = {n: b.mass_kg * (1.0 if preserve else volume[n]) for n, b in osim.bodies.items()}
     total = sum(masses.values())
     if mass_kg > 0 and total > 0:
         masses = {n: m * mass_kg / total for n, m in masses.items()}
     return masses
 
 
-def scale_osim(osim: OsimModel, factors: dict[str, float], masses_kg: dict[str, float]):
+def scale_osim(osim: OsimModel, factors: dict, masses_kg: dict[str, float]):
     """Bodies, masses and muscle lengths scaled (muscle lengths by their path length ratio in
     the default pose, as OpenSim's ``postScale``). Returns (scaled OsimModel, its Model)."""
     from ..muscles.geometry import MuscleGeometry
@@ -374,9 +372,9 @@ def scale_tool(setup: ScaleSetup, model: OsimModel) -> ScaleResult:
             trc = _marker_file(setup, setup.scale_marker_file, "ModelScaler")
             factors = measurement_factors(generic, setup, trc)
         scales = body_scale_factors(model, setup, factors)
-        uniform = uniform_factors(setup, scales)
-        masses = scaled_masses_kg(model, uniform, setup.mass_kg, setup.preserve_mass_distribution)
-        scaled, loaded = scale_osim(model, uniform, masses)
+        per_body = body_factors(scales)
+        masses = scaled_masses_kg(model, per_body, setup.mass_kg, setup.preserve_mass_distribution)
+        scaled, loaded = scale_osim(model, per_body, masses)
     scaled_only = scaled
     placement = None
     if setup.placer_apply:

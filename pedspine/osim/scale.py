@@ -10,14 +10,19 @@ rules:
 
 - ``"mass"``: ``I * m_new / m_old`` (the reference paper's rule for the lower body, §2.1);
 - ``"mass_length2"``: ``I * m_new / m_old * s**2`` (mass distribution preserved, as OpenSim's
-  ScaleTool does).
+  ScaleTool does). With three different factors, OpenSim's rule for them
+  (``Body::scaleInertialProperties``): the body taken as a uniform cylinder along its axis of
+  smallest inertia, its radius and length found from that and one other diagonal moment and
+  the old mass, scaled (the length by the axis's factor, the radius squared by the other two
+  factors' product) and the diagonal recomputed with the new mass; the products of inertia
+  times ``s_i s_j m_new / m_old``.
 
 A factor may also be per body axis, ``(sx, sy, sz)`` (OpenSim's non-uniform ScaleSet entry):
 locations then scale elementwise in the body frame, a moving point's x/y/z functions by sx/sy/sz,
 a joint translation along ``axis`` by ``|axis| . (sx, sy, sz)`` (OpenSim's
 ``SpatialTransform::scale``, which leaves a translation that is a degree of freedom, the line
-``q``, unscaled) and wrap surfaces as OpenSim scales them; only the ``"mass"`` inertia rule is
-defined for them. pedspine's own pipelines scale uniformly.
+``q``, unscaled) and wrap surfaces as OpenSim scales them. pedspine's model builds scale
+uniformly; the ScaleTool (pedspine.motion.scale_tool) takes a set-up's per-axis factors.
 
 Every function here returns a new model and leaves its input unchanged.
 """
@@ -130,8 +135,8 @@ def scale_bodies(
 
     Raises:
         UnknownNameError: a body the model does not have.
-        InvalidValueError: a factor or mass that is not finite and positive, an unknown rule,
-            or per-axis factors with a rule other than ``"mass"``.
+        InvalidValueError: a factor or mass that is not finite and positive, or an unknown
+            rule.
     """
     masses_kg = dict(masses_kg or {})
     if inertia_rule not in INERTIA_RULES:
@@ -145,17 +150,17 @@ def scale_bodies(
         _check_factor(f"mass of body {name!r} (kg)", m)
     factor = {name: _factor(length_factors.get(name, 1.0)) for name in model.bodies}
     factor.setdefault("ground", 1.0)
-    if inertia_rule != "mass" and any(np.ndim(s) for s in factor.values()):
-        raise InvalidValueError("inertia_rule", inertia_rule, '"mass" with per-axis length factors')
 
     out = copy.deepcopy(model)
     for name, body in out.bodies.items():
         s = factor[name]
         m_new = float(masses_kg.get(name, body.mass_kg))
         mass_ratio = m_new / body.mass_kg if body.mass_kg > 0 else 1.0
-        gain = mass_ratio * (s * s if inertia_rule == "mass_length2" else 1.0)
         body.com_m = body.com_m * s
-        body.inertia_kg_m2 = body.inertia_kg_m2 * gain
+        if inertia_rule == "mass":
+            body.inertia_kg_m2 = body.inertia_kg_m2 * mass_ratio
+        else:
+            body.inertia_kg_m2 = length2_inertia(body.inertia_kg_m2, body.mass_kg, m_new, s)
         body.mass_kg = m_new
     for joint in out.joints:
         sp = factor.get(joint.parent_body, 1.0)
@@ -183,6 +188,32 @@ def scale_bodies(
     out.wrap_objects = [
         scale_wrap_object(w, np.broadcast_to(factor[w.body], 3)) for w in out.wrap_objects
     ]
+    return out
+
+
+def length2_inertia(inertia, mass_old_kg: float, mass_new_kg: float, s) -> np.ndarray:
+    """The ``"mass_length2"`` rule (module docstring): the 3x3 inertia (kg m^2, about the
+    centre of mass, body frame) of a body of ``mass_old_kg`` scaled by ``s`` (one factor or
+    three) to ``mass_new_kg``; with unequal factors OpenSim's cylinder rule."""
+    inertia = np.array(inertia, dtype=float)
+    f = np.broadcast_to(np.asarray(s, dtype=float), 3)
+    if mass_new_kg <= 0:
+        return np.zeros((3, 3))  # OpenSim: a massless body has no inertia
+    ratio = mass_new_kg / mass_old_kg if mass_old_kg > 0 else 1.0
+    if np.allclose(f, f[0], rtol=1e-12, atol=0.0):
+        return inertia * ratio * f[0] * f[0]
+    if mass_old_kg <= 0:  # no mass to find the cylinder from: each element by its axes' factors
+        return inertia * np.outer(f, f)
+    out = inertia * np.outer(f, f) * ratio  # the products of inertia
+    diag = np.diag(inertia)
+    axis = int(np.argmin(diag))  # the first of the smallest: the cylinder's axis
+    other = 1 if axis == 0 else 0
+    r2 = max(2.0 * diag[axis] / mass_old_kg, 0.0)
+    length2 = max(12.0 * (diag[other] - 0.25 * mass_old_kg * r2) / mass_old_kg, 0.0)
+    length2 *= f[axis] ** 2
+    r2 *= np.prod(np.delete(f, axis))
+    for i in range(3):
+        out[i, i] = mass_new_kg * (0.5 * r2 if i == axis else length2 / 12.0 + 0.25 * r2)
     return out
 
 
