@@ -61,6 +61,43 @@ def test_scale_ik_id_run_the_pipeline(pipeline, capsys):
     assert "pedspine id" in capsys.readouterr().out
 
 
+def test_parquet_beside_every_csv_holds_the_same_rows(pipeline, capsys):
+    """``--parquet`` on scale, ik and id: a .parquet beside each tidy CSV with the same rows;
+    units one per row (rad or m by the coordinate's motion, never both)."""
+    import pandas as pd
+
+    ik_out, id_out = pipeline / "subject01_walk1_ik", pipeline / "ResultsInverseDynamics"
+    for command, setup in (
+        ("scale", "subject01_Setup_Scale.xml"), ("ik", IK_SETUP.name), ("id", ID_SETUP.name),
+    ):  # fmt: skip
+        assert main([command, str(pipeline / setup), "--parquet"]) == 0, command
+    for csv_path in (
+        pipeline / "subject01_scale.csv",
+        ik_out.with_suffix(".csv"),
+        id_out / "inverse_dynamics.csv",
+    ):
+        table = pd.read_parquet(csv_path.with_suffix(".parquet"))
+        rows = _rows(csv_path)
+        assert list(table.columns) == list(rows[0]), csv_path.name
+        assert len(table) == len(rows), csv_path.name
+        assert np.allclose(table["value"], [float(r["value"]) for r in rows], rtol=0, atol=0)
+        assert list(table["name"]) == [r["name"] for r in rows], csv_path.name
+    units = {(r["quantity"], r["unit"]) for r in _rows(ik_out.with_suffix(".csv"))}
+    assert units == {("coordinate", "rad"), ("coordinate", "m"), ("marker_error", "m")}
+    assert "parquet" in capsys.readouterr().out
+
+
+def test_parquet_without_pyarrow_is_one_line_before_any_work(pipeline, capsys, monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "pyarrow", None)  # import pyarrow now raises ImportError
+    before = sorted(p.name for p in pipeline.iterdir())
+    assert main(["ik", str(pipeline / IK_SETUP.name), "--parquet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "pyarrow" in err[0] and "pip install" in err[0], err
+    assert sorted(p.name for p in pipeline.iterdir()) == before, "nothing written"
+
+
 @pytest.mark.skipif(not HAVE_OPENSIM, reason=OPENSIM_REASON)
 def test_scaled_model_file_loads_in_opensim_with_its_mass(pipeline):
     from pedspine.osim.peer import import_opensim

@@ -98,7 +98,7 @@ def test_writes_sto_that_reads_back_and_csv(result, tmp_path):
     assert np.allclose(back.values, result.forces, atol=1e-8, rtol=0)
     csv_path = result.write_csv(tmp_path / "id.csv", trial="walk1")
     lines = csv_path.read_text().splitlines()
-    assert lines[0] == "trial,time_s,quantity,coordinate,value,unit"
+    assert lines[0] == "trial,time_s,quantity,name,value,unit"
     assert len(lines) == 1 + result.forces.size
     assert sorted(p.name for p in tmp_path.iterdir()) == ["id.csv", "inverse_dynamics.sto"]
 

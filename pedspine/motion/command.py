@@ -1,7 +1,7 @@
 """``pedspine scale|ik|id SETUP.xml``: a user's OpenSim set-up run unchanged (paths relative to
 the set-up file, as OpenSim), OpenSim's output files written (scaled model ``.osim``, scale set
 ``.xml``, static pose ``.mot``, ``_ik.mot``, ``inverse_dynamics.sto``) plus a tidy CSV beside
-them (trial, time_s, quantity, name, value, unit).
+them (trial, time_s, quantity, name, value, unit), with ``--parquet`` also as Parquet.
 
 Everything is computed and checked before anything is written; each file is written whole or
 not at all (:func:`pedspine.outputs.write_file_atomically`). ``--out FOLDER`` writes the files
@@ -19,7 +19,7 @@ import numpy as np
 
 from ..exceptions import MotionFileError
 from ..outputs import check_writable_folder
-from .written import write_rows, write_text
+from .written import require_parquet, write_tables, write_text
 
 
 def read_model_file(setup_path: Path, model_file: Path | None, override: str | None):
@@ -60,6 +60,8 @@ def run_scale(args: argparse.Namespace) -> int:
     from .setup import read_scale_setup
 
     setup = read_scale_setup(args.setup)
+    if args.parquet:
+        require_parquet()
     result = scale_tool(setup, read_model_file(setup.path, setup.model_file, args.model))
     outputs: dict[Path, str] = {}
     if setup.scale_file is not None:
@@ -88,7 +90,7 @@ def run_scale(args: argparse.Namespace) -> int:
         ]
     for path, text in outputs.items():
         write_text(path, text)
-    write_rows(csv_path, rows)
+    tables = write_tables(csv_path, rows, args.parquet)
     print(f"pedspine scale: {setup.name}: total mass {result.model.total_mass_kg():.3f} kg")
     for name, f in result.measurement_factors.items():
         print(f"  measurement {name:16s} {f:.6f}")
@@ -96,7 +98,7 @@ def run_scale(args: argparse.Namespace) -> int:
         rms = float(result.placement.static_pose.marker_rms_m[0])
         moved = len(result.placement.moved_m)
         print(f"  static pose marker RMS {rms * 1e3:.1f} mm; markers moved: {moved}")
-    print("wrote " + ", ".join(str(p) for p in [*outputs, csv_path]))
+    print("wrote " + ", ".join(str(p) for p in [*outputs, *tables]))
     return 0
 
 
@@ -107,17 +109,19 @@ def run_ik(args: argparse.Namespace) -> int:
     from .setup import read_ik_setup
 
     setup = read_ik_setup(args.setup)
+    if args.parquet:
+        require_parquet()
     model = loaded_model(read_model_file(setup.path, setup.model_file, args.model))
     mot = output_path(setup.path.parent / setup.output_motion_file, args.out)
     csv_path = mot.with_suffix(".csv")
     result = run_ik_setup(setup.path, model, spine_rhythm=args.spine_rhythm)
     result.write_mot(model, mot)
-    result.write_csv(csv_path, trial=setup.name)
+    tables = write_tables(csv_path, result.rows(setup.name), args.parquet)
     print(
         f"pedspine ik: {setup.name}: {len(result.time_s)} frames, marker RMS mean "
         f"{result.marker_rms_m.mean() * 1e3:.2f} mm, max {result.marker_max_m.max() * 1e3:.2f} mm"
     )
-    print(f"wrote {mot}, {csv_path}")
+    print("wrote " + ", ".join(str(p) for p in [mot, *tables]))
     return 0
 
 
@@ -128,18 +132,20 @@ def run_id(args: argparse.Namespace) -> int:
     from .setup import read_id_setup
 
     setup = read_id_setup(args.setup)
+    if args.parquet:
+        require_parquet()
     model = loaded_model(read_model_file(setup.path, setup.model_file, args.model))
     sto = output_path(setup.results_directory / setup.output_gen_force_file, args.out)
     csv_path = sto.with_suffix(".csv")
     result = run_id_setup(setup.path, model)
     result.write_sto(sto)
-    result.write_csv(csv_path, trial=setup.name)
+    tables = write_tables(csv_path, result.rows(setup.name), args.parquet)
     res = abs(result.residuals).max(axis=0) if len(result.residual_coordinates) else []
     print(
         f"pedspine id: {setup.name}: {len(result.time_s)} frames; largest pelvis residuals "
         + ", ".join(f"{c} {v:.1f}" for c, v in zip(result.residual_coordinates, res, strict=True))
     )
-    print(f"wrote {sto}, {csv_path}")
+    print("wrote " + ", ".join(str(p) for p in [sto, *tables]))
     return 0
 
 
@@ -148,6 +154,8 @@ def run_trial_command(args: argparse.Namespace) -> int:
     from .trial import read_trial, run_trial, write_trial
 
     spec = read_trial(args.trial)
+    if spec.parquet:
+        require_parquet()
     if args.out:
         import dataclasses
 
@@ -195,6 +203,11 @@ def add_commands(sub) -> None:
         p.add_argument("setup", help=f"the {tool} set-up .xml")
         p.add_argument("--model", default=None, help="an .osim to use instead of the set-up's")
         p.add_argument("--out", default=None, help="write the outputs in this folder instead")
+        p.add_argument(
+            "--parquet",
+            action="store_true",
+            help="also write the tidy table as .parquet beside the CSV (needs pandas, pyarrow)",
+        )
         if name == "ik":
             p.add_argument(
                 "--spine-rhythm",

@@ -12,7 +12,6 @@ residual forces and moments that no joint can supply.
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,7 +20,6 @@ import numpy as np
 from ..exceptions import MotionFileError, close_names
 from ..frame import Frame
 from ..model import Model
-from ..outputs import write_file_atomically
 from ..statics.inverse_dynamics import generalized_forces
 from ..statics.loads import PointForce, PureMoment
 from .coordinates import coordinate_table, pin_configuration, root_coordinates
@@ -29,6 +27,7 @@ from .external_loads import AppliedForce, ExternalLoads, evaluate_loads, load_da
 from .filtering import opensim_filtered, quintic_spline
 from .setup import read_id_setup
 from .storage import Storage, write_storage
+from .written import write_rows
 
 
 @dataclass(frozen=True)
@@ -72,21 +71,17 @@ class InverseDynamicsResult:
         """Write ``inverse_dynamics.sto`` as OpenSim writes it."""
         return write_storage(self.storage(), path)
 
+    def rows(self, trial: str = ""):
+        """Tidy rows (trial, time_s, quantity, name, value, unit): each frame's generalised
+        forces (``generalized_force``, N·m for rotations, N for translations)."""
+        units = ["N·m" if m == "rotational" else "N" for m in self.motions]
+        for t, row in zip(self.time_s, self.forces, strict=True):
+            for c, u, v in zip(self.coordinates, units, row, strict=True):
+                yield [trial, f"{t:.8f}", "generalized_force", c, repr(float(v)), u]
+
     def write_csv(self, path: str | Path, trial: str = "") -> Path:
-        """Tidy CSV: trial, time_s, quantity, coordinate, value, unit (one row per value)."""
-
-        def write(tmp: Path) -> None:
-            with tmp.open("w", newline="", encoding="utf-8") as fh:
-                w = csv.writer(fh)
-                w.writerow(["trial", "time_s", "quantity", "coordinate", "value", "unit"])
-                for t, row in zip(self.time_s, self.forces, strict=True):
-                    for c, m, v in zip(self.coordinates, self.motions, row, strict=True):
-                        unit = "N·m" if m == "rotational" else "N"
-                        w.writerow(
-                            [trial, f"{t:.8f}", "generalized_force", c, repr(float(v)), unit]
-                        )
-
-        return write_file_atomically(Path(path), write)
+        """Tidy CSV of :meth:`rows`, whole or not at all."""
+        return write_rows(Path(path), self.rows(trial))
 
 
 def frame_window(time_s: np.ndarray, start_s: float, end_s: float) -> slice:

@@ -24,7 +24,6 @@ where the marker residuals are large, so the error left is of the order of the l
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -33,11 +32,11 @@ import pinocchio as pin
 
 from ..exceptions import InvalidValueError, MotionFileError, UnknownNameError, close_names
 from ..model import Model
-from ..outputs import write_file_atomically
 from .coordinates import motion_storage, pin_maps
 from .setup import InverseKinematicsSetup, read_ik_setup
 from .storage import Storage, read_storage, write_storage
 from .trc import MarkerTrajectories, read_trc
+from .written import write_rows
 
 LIMITS = ("clamped", "all")
 #: frames solved together, started from the last solved frame moved on at its velocity
@@ -60,6 +59,7 @@ class InverseKinematicsResult:
         iterations: (n_frames,) solver iterations.
         objective: (n_frames,) the weighted sum minimised (m^2 for markers; coordinate tasks
             in rad^2 or m^2 times their weights).
+        motions: each coordinate's ``"rotational"`` (rad) or ``"translational"`` (m).
     """
 
     time_s: np.ndarray
@@ -69,6 +69,7 @@ class InverseKinematicsResult:
     marker_errors_m: np.ndarray
     iterations: np.ndarray
     objective: np.ndarray
+    motions: tuple[str, ...]
 
     @property
     def marker_rms_m(self) -> np.ndarray:
@@ -88,22 +89,21 @@ class InverseKinematicsResult:
         """Write the ``_ik.mot`` as OpenSim writes it."""
         return write_storage(self.storage(model), path)
 
+    def rows(self, trial: str = ""):
+        """Tidy rows (trial, time_s, quantity, name, value, unit): each frame's coordinates
+        (``coordinate``, rad or m by the coordinate's motion) and marker errors
+        (``marker_error``, m)."""
+        units = ["rad" if m == "rotational" else "m" for m in self.motions]
+        for k, t in enumerate(self.time_s):
+            ts = f"{t:.8f}"
+            for c, v, u in zip(self.coordinates, self.values[k], units, strict=True):
+                yield [trial, ts, "coordinate", c, repr(float(v)), u]
+            for m, e in zip(self.markers, self.marker_errors_m[k], strict=True):
+                yield [trial, ts, "marker_error", m, repr(float(e)), "m"]
+
     def write_csv(self, path: str | Path, trial: str = "") -> Path:
-        """Tidy CSV: trial, time_s, quantity, name, value, unit (coordinates in rad or m,
-        marker errors in m)."""
-
-        def write(tmp: Path) -> None:
-            with tmp.open("w", newline="", encoding="utf-8") as fh:
-                w = csv.writer(fh)
-                w.writerow(["trial", "time_s", "quantity", "name", "value", "unit"])
-                for k, t in enumerate(self.time_s):
-                    ts = f"{t:.8f}"
-                    for c, v in zip(self.coordinates, self.values[k], strict=True):
-                        w.writerow([trial, ts, "coordinate", c, repr(float(v)), "rad or m"])
-                    for m, e in zip(self.markers, self.marker_errors_m[k], strict=True):
-                        w.writerow([trial, ts, "marker_error", m, repr(float(e)), "m"])
-
-        return write_file_atomically(Path(path), write)
+        """Tidy CSV of :meth:`rows`, whole or not at all."""
+        return write_rows(Path(path), self.rows(trial))
 
 
 @dataclass(frozen=True)
@@ -489,7 +489,7 @@ def inverse_kinematics(
     coords = model.independent_coordinates
     return InverseKinematicsResult(
         times, coords, kin.problem.coordinate_values(values), tuple(names), errors, iterations,
-        objective,
+        objective, tuple(model.coordinate(c).motion for c in coords),
     )  # fmt: skip
 
 

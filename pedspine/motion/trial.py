@@ -319,25 +319,8 @@ def run_trial(spec: TrialSpec) -> TrialResult:
 def tidy_rows(result: TrialResult):
     """Every step's values as tidy rows (trial, time_s, quantity, name, value, unit)."""
     name = result.spec.name
-    ik = result.ik
-    for k, t in enumerate(ik.time_s):
-        ts = f"{t:.8f}"
-        for c, v in zip(ik.coordinates, ik.values[k], strict=True):
-            unit = "rad" if result.model.coordinate(c).motion == "rotational" else "m"
-            yield [name, ts, "coordinate", c, repr(float(v)), unit]
-        for m, e in zip(ik.markers, ik.marker_errors_m[k], strict=True):
-            yield [name, ts, "marker_error", m, repr(float(e)), "m"]
-    id_ = result.id
-    for t, row in zip(id_.time_s, id_.forces, strict=True):
-        for c, mo, v in zip(id_.coordinates, id_.motions, row, strict=True):
-            yield [
-                name,
-                f"{t:.8f}",
-                "generalized_force",
-                c,
-                repr(float(v)),
-                "N·m" if mo == "rotational" else "N",
-            ]
+    yield from result.ik.rows(name)
+    yield from result.id.rows(name)
     yield from result.so.rows(name)
 
 

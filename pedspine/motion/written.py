@@ -29,17 +29,37 @@ def write_rows(path: Path, rows) -> Path:
     return write_file_atomically(path, write)
 
 
+PARQUET_INSTALL = "pip install 'pedspine[sweep]' (or pip install pandas pyarrow)"
+
+
+def require_parquet() -> None:
+    """Raise :class:`~pedspine.exceptions.MissingDependencyError` unless pandas and pyarrow
+    import (called before any work that would end in a Parquet file)."""
+    from ..exceptions import MissingDependencyError
+
+    for package in ("pandas", "pyarrow"):
+        try:
+            __import__(package)
+        except ImportError as exc:
+            raise MissingDependencyError(package, "Parquet output", PARQUET_INSTALL) from exc
+
+
 def write_parquet(path: Path, rows) -> Path:
-    """The tidy table as Parquet (value a float column; needs pandas and pyarrow:
-    ``pip install 'pedspine[sweep]'``), whole or not at all."""
-    try:
-        import pandas as pd
-        import pyarrow  # noqa: F401
-    except ImportError as exc:
-        raise ImportError(
-            "Parquet output needs pandas and pyarrow: pip install 'pedspine[sweep]'"
-        ) from exc
+    """The tidy table as Parquet (value and time_s float columns; needs pandas and pyarrow,
+    :func:`require_parquet`), whole or not at all."""
+    require_parquet()
+    import pandas as pd
+
     frame = pd.DataFrame(list(rows), columns=list(TIDY_COLUMNS))
     frame["value"] = frame["value"].astype(float)
     frame["time_s"] = pd.to_numeric(frame["time_s"], errors="coerce")
     return write_file_atomically(path, lambda tmp: frame.to_parquet(tmp, index=False))
+
+
+def write_tables(csv_path: Path, rows, parquet: bool) -> list[Path]:
+    """The tidy rows as ``csv_path``, and beside it as ``.parquet`` with ``parquet``."""
+    rows = list(rows)
+    written = [write_rows(csv_path, rows)]
+    if parquet:
+        written.append(write_parquet(csv_path.with_suffix(".parquet"), rows))
+    return written
