@@ -18,6 +18,10 @@ markers) walking through the walk's joint angles, its markers synthesised with 1
 (pedspine.motion.synthetic), IK through the spine rhythm, ID, static optimisation and the
 spinal loads of every frame (no ground reactions: the pelvis reserves carry the body).
 
+Then the static optimisation of the full-body spine model adult_male over 10 frames of the
+walk (tests/test_adult_motion_vs_opensim.py), beside OpenSim's time for the same frames as
+stored with its answer (OpenSim takes minutes a frame there; it is not re-run).
+
 Targets (issue 20): IK of the 151-frame walk at least 20x faster than OpenSim's
 InverseKinematicsTool; the whole trial on a pediatric model in under 5 s on one core.
 
@@ -208,6 +212,34 @@ def time_opensim_scale_and_so(folder: Path) -> tuple[float, float, int]:
     return scale_s, time.perf_counter() - t0, len(store.time_s)
 
 
+def time_adult_spine_so() -> tuple[float, int, float]:
+    """(pedspine seconds, frames, OpenSim's stored seconds) of the static optimisation of
+    adult_male over 10 frames of the walk (tests/test_adult_motion_vs_opensim.py): OpenSim
+    takes minutes a frame there, so its time is the one stored with its answer, not re-run."""
+    import json
+
+    sys.path.insert(0, str(REPO / "tests"))
+    import test_adult_motion_vs_opensim as adult
+
+    from pedspine.model import Model
+    from pedspine.motion.external_loads import read_external_loads
+    from pedspine.motion.static_optimization import static_optimization_of_motion
+    from pedspine.motion.storage import read_storage
+
+    model = Model.shipped("adult_male")
+    motion = read_storage(adult.ADULT_WALK_IK)
+    loads = read_external_loads(adult.GRF_XML)
+    t0 = time.perf_counter()
+    result = static_optimization_of_motion(
+        model, motion, external_loads=loads, time_range_s=adult.SO_RANGE_S,
+        lowpass_cutoff_hz=adult.CUTOFF_HZ, use_muscle_physiology=False,
+        reserves=adult.pedspine_reserves(model),
+    )  # fmt: skip
+    seconds = time.perf_counter() - t0
+    stored = json.loads(adult.ADULT_WALK_REFERENCE.read_text(encoding="utf-8"))
+    return seconds, len(result.time_s), float(stored["seconds"])
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3, help="runs per tool (median)")
@@ -221,6 +253,7 @@ def main(argv: list[str] | None = None) -> int:
         child_s, child_steps, n_child = time_child_trial(folder)
         (folder / "so").mkdir()
         osim_scale_s, osim_so_s, n_so = time_opensim_scale_and_so(folder)
+    adult_s, n_adult, adult_opensim_s = time_adult_spine_so()
     ratio = theirs_ik / ours_ik
     verdict = "met" if ratio >= TARGET_RATIO else "NOT met"
     print(f"IK of the {n}-frame walk (subject01, 0-2.5 s), median of {args.repeat}:")
@@ -250,6 +283,10 @@ def main(argv: list[str] | None = None) -> int:
         + ", ".join(f"{k} {v:.2f}" for k, v in child_steps.items())
         + f"); target < {WHOLE_TRIAL_TARGET_S:.0f} s: {verdict}"
     )
+    print(f"Static optimisation of a full-body spine model (adult_male, {n_adult} frames of the "
+          "walk with the ground reactions, spinal loads included):")  # fmt: skip
+    print(f"  pedspine {adult_s:6.2f} s; OpenSim {adult_opensim_s:.0f} s (stored with its answer, "
+          f"tests/data/opensim, not re-run: {adult_opensim_s / adult_s:.0f}x)")  # fmt: skip
     return 0
 
 

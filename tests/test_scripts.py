@@ -154,3 +154,4 @@ def test_bench_motion_prints_its_figures(capsys):
     assert load_script("bench_motion").main(["--repeat", "1"]) == 0
     out = capsys.readouterr().out
     assert "IK of the 151-frame walk" in out and ("target 20x: met" in out or "NOT met" in out)
+    assert "Static optimisation of a full-body spine model (adult_male, 10 frames" in out
