@@ -94,10 +94,9 @@ def both(tmp_path_factory, request):
     return ours, theirs, state, tmp
 
 
+@pytest.mark.parametrize("both", ["uniform"], indirect=True)  # OutputReference is of it
 def test_scale_factors_equal_opensims_reference(both):
-    ours, tmp = both[0], both[3]
-    if (tmp / SCALE_SETUP.name).read_bytes() != SCALE_SETUP.read_bytes():
-        pytest.skip("the per-axis variant of the set-up: OutputReference is of the example's")
+    ours = both[0]
     for body, expected in reference_factors().items():
         got = ours.scales[body]
         assert np.all(np.abs(got - expected) < FACTOR_TOL), (
