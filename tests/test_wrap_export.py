@@ -28,6 +28,8 @@ ARM_TOL_M = 1e-9
 PROPERTY_TOL = 1e-11
 SEED = 23
 N_POSES = 20
+#: poses of the written cyclist's check (a writer's error shows at any pose; 20 took 19 s)
+WRITTEN_CYCLIST_POSES = 8
 CASES = ("cylinder", "sphere", "ellipsoid", "torus", "special")
 #: OpenSim 4.6's spellings of a quadrant (WrapObject::extendFinalizeFromProperties); others: all
 QUADRANT_MEANING = {
@@ -157,9 +159,11 @@ def test_written_wraps_give_opensims_lengths_and_moment_arms(case):
 
 @pytest.mark.slow
 def test_written_cyclist_wraps_give_opensims_lengths_and_moment_arms():
-    """The cyclist model's 66 wrapping muscles (60 cylinders, 9 ellipsoids) at 20 seeded poses
-    (17 s)."""
-    n_poses = N_POSES
+    """The cyclist model's 66 wrapping muscles (60 cylinders, 9 ellipsoids), written and read
+    back by OpenSim, against the source in OpenSim at :data:`WRITTEN_CYCLIST_POSES` seeded
+    poses (the writer's check: measured 1.8e-12 m; the wrapping itself against OpenSim at 20
+    poses is tests/test_wrapping_vs_opensim.py)."""
+    n_poses = WRITTEN_CYCLIST_POSES
     c = _geometry_differences(source_model("cyclistFullBodyMuscle"), n_poses)
     assert c.compared == 66 * n_poses and c.wrapped > c.compared // 4, (c.compared, c.wrapped)
     assert not c.failures, f"{len(c.failures)} differences: " + "; ".join(c.failures[:5])
