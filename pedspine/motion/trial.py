@@ -328,7 +328,7 @@ def write_trial(result: TrialResult) -> list[Path]:
     """Write a trial's files into its output folder (each whole; see the module)."""
     from ..osim.writer import write_osim
     from .trial_page import trial_page
-    from .written import write_parquet, write_rows, write_text
+    from .written import write_tables, write_text
 
     spec, folder = result.spec, result.spec.folder
     page = trial_page(result)  # made before anything is written
@@ -340,8 +340,6 @@ def write_trial(result: TrialResult) -> list[Path]:
     scale = result.scale
     if scale is not None and hasattr(scale, "osim"):
         written.append(write_text(folder / f"{spec.name}_scaled.osim", write_osim(scale.osim)))
-    written.append(write_rows(folder / f"{spec.name}.csv", tidy_rows(result)))
-    if spec.parquet:
-        written.append(write_parquet(folder / f"{spec.name}.parquet", tidy_rows(result)))
+    written += write_tables(folder / f"{spec.name}.csv", tidy_rows(result), spec.parquet)
     written.append(write_text(folder / f"{spec.name}.html", page))
     return written
