@@ -45,7 +45,11 @@ SO_RANGE_S = (0.8, 0.95)  # 10 frames at 60 Hz
 N_FRAMES = 10
 #: the IK of the stored motion redone (deg, m): its stop is a step below 1e-5, so another
 #: release's last-bit noise may move a frame by up to about that
-IK_SAME_TOL_DEG = 1e-3
+#: the stored motion is pedspine's IK to the IK's convergence: it stops at a step of 1e-5 rad,
+#: where the poorly determined coordinates (subtalar) lie up to 1.7e-4 rad (0.0097 deg) from
+#: the minimum (measured against a 1e-10 solve); Newton's steps near the minimum moved the
+#: stored motion by at most 0.0038 deg (subtalar_angle_r)
+IK_SAME_TOL_DEG = 0.01
 CUTOFF_HZ = 6.0
 #: OpenSim agreement bar (as on Gait2354 and the cyclist, tests/test_static_optimization.py)
 ACTIVATION_TOL = 0.02  # measured 1.1e-2 at 0.814 s, 3e-5 to 1.5e-3 at the other frames

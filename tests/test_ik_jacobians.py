@@ -1,11 +1,15 @@
 """The batched marker kinematics of inverse kinematics against central finite differences of
 the markers' positions (Model.marker_positions, pedspine's forward kinematics through the
-model's markers), and the batched Gauss-Newton normal equations against the one-frame
-residuals and Jacobian they are built from, on OpenSim's Gait2354 subject01 and on adult_male
-through the spine rhythm (the fit's variables are then the rhythm's drivers)."""
+model's markers), the batched Gauss-Newton normal equations (gathered per joint) against the
+one-frame residuals and Jacobian, and the residuals' curvature that completes them to Newton's
+Hessian against central differences of the gradient, on OpenSim's Gait2354 subject01 and on
+adult_male through the spine rhythm (the fit's variables are then the rhythm's drivers).
+Then the solver: Newton's and Gauss-Newton's steps reach the same minimum from perturbed
+starts."""
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 
 import numpy as np
@@ -13,17 +17,15 @@ import pytest
 from motion_data import IK_SETUP, import_model
 
 from pedspine.motion.coordinates import pin_configuration
-from pedspine.motion.inverse_kinematics import (
-    batch_kinematics,
-    batch_normal_equations,
-    prepare,
-    residuals,
-)
+from pedspine.motion.inverse_kinematics import prepare, residuals, solve_frames
+from pedspine.motion.marker_kinematics import batch_kinematics, marker_jacobians, normal_equations
 from pedspine.motion.setup import read_ik_setup
 
 FD_STEP = 1e-6  # rad or m
 FD_TOL = 1e-7  # m per rad (central differences: error ~ step^2 * curvature)
 SAME_TOL = 1e-10  # two formulations of the same numbers
+HESSIAN_FD_TOL = 1e-6  # m^2 per rad^2: central differences of the gradient (step 1e-6)
+SAME_MINIMUM_TOL = 1e-6  # rad or m: two solvers' answers to a tolerance of 1e-9
 
 
 @pytest.fixture(scope="module")
@@ -31,6 +33,26 @@ def gait(tmp_path_factory):
     model = import_model(tmp_path_factory.mktemp("subject01"))
     setup = dataclasses.replace(read_ik_setup(IK_SETUP), time_range_s=(0.5, 0.6))
     return model, prepare(model, setup, None, "clamped", "error")
+
+
+@pytest.fixture(scope="module")
+def adult_trial():
+    from motion_data import TRC
+    from test_spine_rhythm import ADULT_HELD, adult_with_trial_markers, ik_setup
+
+    from pedspine.motion.scale_tool import loaded_model
+    from pedspine.motion.spine_rhythm import spine_rhythm
+    from pedspine.motion.trc import read_trc
+
+    model = loaded_model(adult_with_trial_markers())
+    walk = read_trc(TRC)
+    setup = ik_setup(walk, ADULT_HELD)
+    names = {m.name for m in model.sidecar.markers}
+    weights = {n: w for n, w in setup.marker_weights.items() if n in names and w > 0}
+    setup = dataclasses.replace(setup, marker_weights=weights, time_range_s=(0.5, 0.55))
+    trial = prepare(model, setup, walk, "clamped", "skip", spine_rhythm("whole"))
+    assert trial.kinematics.problem.expand is not None
+    return model, trial
 
 
 def poses(trial, n: int, seed: int) -> np.ndarray:
@@ -49,7 +71,8 @@ def marker_positions(model, trial, variables):
 
 def check_jacobian(model, trial, label: str):
     values = poses(trial, 3, seed=20)
-    pos, jac = batch_kinematics(trial.kinematics, values)
+    batch = batch_kinematics(trial.kinematics, values)
+    pos, jac = batch.positions_m, marker_jacobians(trial.kinematics, batch)
     for f, x in enumerate(values):
         assert np.allclose(pos[f], marker_positions(model, trial, x), rtol=0, atol=1e-12), label
         fd = np.empty_like(jac[f])
@@ -67,23 +90,8 @@ def test_marker_jacobians_equal_finite_differences(gait):
     check_jacobian(*gait, "subject01")
 
 
-def test_marker_jacobians_through_the_spine_rhythm():
-    from motion_data import TRC
-    from test_spine_rhythm import ADULT_HELD, adult_with_trial_markers, ik_setup
-
-    from pedspine.motion.scale_tool import loaded_model
-    from pedspine.motion.spine_rhythm import spine_rhythm
-    from pedspine.motion.trc import read_trc
-
-    model = loaded_model(adult_with_trial_markers())
-    walk = read_trc(TRC)
-    setup = ik_setup(walk, ADULT_HELD)
-    names = {m.name for m in model.sidecar.markers}
-    weights = {n: w for n, w in setup.marker_weights.items() if n in names and w > 0}
-    setup = dataclasses.replace(setup, marker_weights=weights, time_range_s=(0.5, 0.55))
-    trial = prepare(model, setup, walk, "clamped", "skip", spine_rhythm("whole"))
-    assert trial.kinematics.problem.expand is not None
-    check_jacobian(model, trial, "adult_male, whole rhythm")
+def test_marker_jacobians_through_the_spine_rhythm(adult_trial):
+    check_jacobian(*adult_trial, "adult_male, whole rhythm")
 
 
 def test_normal_equations_equal_the_residuals_they_come_from(gait):
@@ -94,9 +102,77 @@ def test_normal_equations_equal_the_residuals_they_come_from(gait):
     measured = np.nan_to_num(trial.measured_m[:n_f])
     weights = kin.problem.weights * trial.present[:n_f]
     refs = trial.references[:n_f]
-    cost, g, h = batch_normal_equations(kin, values, measured, weights, refs)
+    cost, g, h, _ = normal_equations(
+        kin, batch_kinematics(kin, values), values, measured, weights, refs
+    )
     for f in range(n_f):
         r, jac = residuals(kin, values[f], measured[f], weights[f], refs[f])
         assert abs(cost[f] - r @ r) < SAME_TOL * max(1.0, r @ r), f"subject01 pose {f}: cost"
         assert np.allclose(g[f], jac.T @ r, rtol=0, atol=SAME_TOL), f"subject01 pose {f}: g"
         assert np.allclose(h[f], jac.T @ jac, rtol=0, atol=SAME_TOL), f"subject01 pose {f}: h"
+
+
+def frame_inputs(trial, frames):
+    """(measured without NaN, weights, coordinate-task references) of some frames."""
+    kin = trial.kinematics
+    measured = np.nan_to_num(trial.measured_m[frames])
+    return measured, kin.problem.weights * trial.present[frames], trial.references[frames]
+
+
+def gradient(kin, x, measured, weights, refs):
+    batch = batch_kinematics(kin, x[None])
+    return normal_equations(kin, batch, x[None], measured[None], weights[None], refs[None])[1][0]
+
+
+def check_hessian(trial, label: str):
+    kin = trial.kinematics
+    assert kin.has_curvature, label
+    values = poses(trial, 3, seed=22)
+    measured, weights, refs = frame_inputs(trial, np.arange(3) % len(trial.time_s))
+    batch = batch_kinematics(kin, values)
+    _, _, h, s = normal_equations(
+        kin, batch, values, measured, weights, refs, curvature=np.array([True, True, True])
+    )
+    for f, x in enumerate(values):
+        fd = np.empty_like(h[f])
+        for i in range(len(x)):
+            dx = np.zeros_like(x)
+            dx[i] = FD_STEP
+            up = gradient(kin, x + dx, measured[f], weights[f], refs[f])
+            down = gradient(kin, x - dx, measured[f], weights[f], refs[f])
+            fd[:, i] = (up - down) / (2 * FD_STEP)
+        worst = np.abs(h[f] + s[f] - fd).max()
+        assert worst < HESSIAN_FD_TOL, f"{label}, pose {f}: Newton Hessian off FD by {worst:.2e}"
+        gn_only = np.abs(h[f] - fd).max()  # the curvature is there to be found
+        assert gn_only > 100 * HESSIAN_FD_TOL, f"{label}, pose {f}: curvature {gn_only:.1e}"
+
+
+def test_newton_hessian_equals_finite_differences_of_the_gradient(gait):
+    check_hessian(gait[1], "subject01")
+
+
+def test_newton_hessian_through_the_spine_rhythm(adult_trial):
+    check_hessian(adult_trial[1], "adult_male, whole rhythm")
+
+
+def test_newton_and_gauss_newton_reach_the_same_minimum(gait):
+    """Three frames of the walk solved tightly, then again from that minimum perturbed by up
+    to 0.1 rad (m): with Newton's steps near the minimum (the default) and with
+    Gauss-Newton's alone; both return to it, Newton in fewer iterations."""
+    _, trial = gait
+    kin = trial.kinematics
+    p = kin.problem
+    frames = np.array([0, 3, 6])
+    measured, weights, refs = frame_inputs(trial, frames)
+    start = np.clip(np.zeros((3, len(p.lower))), p.lower, p.upper)
+    minimum, _ = solve_frames(kin, start, measured, weights, refs, 1e-11)
+    rng = np.random.default_rng(24)
+    start = np.clip(minimum + rng.uniform(-0.1, 0.1, minimum.shape), p.lower, p.upper)
+    newton, it_newton = solve_frames(kin, start, measured, weights, refs, 1e-9)
+    kin_gn = copy.copy(kin)
+    kin_gn.has_curvature = False
+    gauss, it_gauss = solve_frames(kin_gn, start, measured, weights, refs, 1e-9)
+    for label, x in (("Newton", newton), ("Gauss-Newton", gauss)):
+        worst = np.abs(x - minimum).max()
+        assert worst < SAME_MINIMUM_TOL, f"subject01 frames {frames}: {label} off by {worst:.1e}"
+    assert it_newton.sum() < it_gauss.sum(), f"iterations: Newton {it_newton}, GN {it_gauss}"

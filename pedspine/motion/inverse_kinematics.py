@@ -16,12 +16,16 @@ together with the work vectorised over frames; a frame that does not converge th
 solved again from its predecessor's solution. OpenSim warm-starts each frame from the previous
 one; both follow the same minimum along the motion (the tests compare every frame).
 
-Solved on Pinocchio by a bounded Levenberg-Marquardt (Gauss-Newton steps on the free
-coordinates, those at a bound that the gradient pushes outward held there), to a step below
-``tolerance`` (rad or m; the set-up's ``accuracy`` unless given: the convergence is linear
-where the marker residuals are large, so the error left is of the order of the last step).
-That last step is taken without evaluating the markers at its end (the frame's result is read
-once, with the others, after the solve).
+Solved on Pinocchio by a bounded Levenberg-Marquardt on the free coordinates (those at a bound
+that the gradient pushes outward held there): Gauss-Newton steps while a frame is far from its
+minimum, then, once a step is shorter than :data:`NEWTON_RADIUS`, Newton steps (the
+Gauss-Newton Hessian plus the marker residuals' curvature,
+:mod:`pedspine.motion.marker_kinematics`), which converge quadratically where Gauss-Newton's
+converge linearly (the residuals are centimetres, and along the poorly seen coordinates, the
+lumbar rotation of Gait2354, each step removed only about 88 % of the error); a Newton step
+that raises the cost ends Newton's method for that frame. A frame stops at a step below
+``tolerance`` (rad or m; the set-up's ``accuracy`` unless given), taken without evaluating the
+markers at its end (the frame's result is read once, with the others, after the solve).
 """
 
 from __future__ import annotations
@@ -30,11 +34,17 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pinocchio as pin
 
 from ..exceptions import InvalidValueError, MotionFileError, UnknownNameError, close_names
 from ..model import Model
-from .coordinates import motion_storage, pin_maps
+from .coordinates import motion_storage
+from .marker_kinematics import (
+    MarkerKinematics,
+    MarkerProblem,
+    batch_kinematics,
+    marker_jacobians,
+    normal_equations,
+)
 from .setup import InverseKinematicsSetup, read_ik_setup
 from .storage import Storage, read_storage, write_storage
 from .trc import MarkerTrajectories, read_trc
@@ -44,6 +54,8 @@ LIMITS = ("clamped", "all")
 #: frames solved together, started from the last solved frame moved on at its velocity
 BLOCK_FRAMES = 8
 MAX_ITERATIONS = 200
+#: a frame's step shorter than this (rad or m) starts Newton's method for it
+NEWTON_RADIUS = 0.05
 GAPS = ("error", "skip")
 
 
@@ -108,27 +120,6 @@ class InverseKinematicsResult:
         return write_rows(Path(path), self.rows(trial))
 
 
-@dataclass(frozen=True)
-class MarkerProblem:
-    """The per-model constants of the marker fit. The fit's variables are the model's
-    independent coordinates, or with a spine rhythm those it leaves free (``expand`` maps
-    them to every independent coordinate: values = expand @ free)."""
-
-    frame_ids: np.ndarray  # Pinocchio frame of each marker's body
-    locations_m: np.ndarray  # (n, 3) marker in its body frame
-    weights: np.ndarray  # (n,)
-    task_index: np.ndarray  # coordinate-task coordinates (index among the fit's variables)
-    task_weights: np.ndarray
-    lower: np.ndarray  # (n_variables,)
-    upper: np.ndarray
-    expand: np.ndarray | None = None  # (n_coordinates, n_variables); None: the identity
-    tasks_distinct: bool = True  # no two coordinate tasks on one coordinate
-
-    def coordinate_values(self, variables: np.ndarray) -> np.ndarray:
-        """The model's independent coordinates (..., n_coordinates) from the fit's variables."""
-        return variables if self.expand is None else variables @ self.expand.T
-
-
 def nearest_index(time_s: np.ndarray, t: float) -> int:
     """Row nearest to ``t`` (ties to the earlier row)."""
     return int(np.argmin(np.abs(np.asarray(time_s) - t)))
@@ -183,172 +174,73 @@ def marker_problem(
     )  # fmt: skip
 
 
-class MarkerKinematics:
-    """Marker positions and their Jacobians w.r.t. the coordinates, on Pinocchio: one
-    ``computeJointJacobians`` per evaluation, the markers' points and Jacobian columns from the
-    joints' placements and world-frame Jacobian columns, vectorised over the markers."""
-
-    def __init__(self, model: Model, problem: MarkerProblem):
-        self.pm = model.pin_model
-        self.data = model.new_data()
-        self.problem = problem
-        self.mult, self.offset, self.index = pin_maps(model)
-        layout = model.kinematic_layout
-        bodies = np.array(
-            [layout.body_index[self.pm.frames[int(f)].name] for f in problem.frame_ids], dtype=int
-        )
-        joints = layout.body_joint[bodies]
-        self.joints = sorted(set(joints.tolist()))  # the joints whose placements are read
-        self.joint_of_marker = np.searchsorted(self.joints, joints)
-        t = layout.transform_body_to_joint[bodies]
-        # each marker in its joint's frame
-        self.in_joint = np.einsum("kij,kj->ki", t[:, :3, :3], problem.locations_m) + t[:, :3, 3]
-        self.moves = layout.moves_body[bodies][:, None, :]  # (n, 1, n_ext)
-        # the columns that move each read joint (its markers' bodies hang from it)
-        first = [int(np.flatnonzero(joints == j)[0]) for j in self.joints]
-        self.joint_moves = layout.moves_body[bodies[first]][:, None, :]  # (n_joints, 1, n_ext)
-        assert np.array_equal(self.joint_moves[self.joint_of_marker], self.moves)
-        self.fold = layout.column_to_coordinate  # (n_ext, n_coordinates)
-        if problem.expand is not None:  # the Jacobian's columns: the fit's variables
-            self.fold = self.fold @ problem.expand
-        self.n_coordinates = self.fold.shape[1]
-        self.q = np.zeros(self.pm.nq)
-
-    def evaluate(self, values: np.ndarray, with_jacobian: bool = True):
-        """(positions (n, 3), Jacobians (n, 3, n_coordinates) or None) at coordinate values."""
-        pm, data = self.pm, self.data
-        self.q[self.index] = self.mult * self.problem.coordinate_values(values) + self.offset
-        if with_jacobian:
-            pin.computeJointJacobians(pm, data, self.q)
-        else:
-            pin.forwardKinematics(pm, data, self.q)
-        placements = data.oMi.tolist()
-        t = np.array([placements[j].homogeneous for j in self.joints])[self.joint_of_marker]
-        pos = np.einsum("kij,kj->ki", t[:, :3, :3], self.in_joint) + t[:, :3, 3]
-        if not with_jacobian:
-            return pos, None
-        jac = np.array(data.J).reshape(6, -1)
-        # v_p = v_O + w x p for world-frame columns (v_O: velocity of the point at the origin)
-        ax, ay, az = jac[3], jac[4], jac[5]
-        px, py, pz = pos[:, :1], pos[:, 1:2], pos[:, 2:]
-        lin = np.stack(
-            [jac[0] + ay * pz - az * py, jac[1] + az * px - ax * pz, jac[2] + ax * py - ay * px],
-            axis=1,
-        )
-        lin *= self.moves
-        return pos, (lin.reshape(-1, lin.shape[2]) @ self.fold).reshape(-1, 3, self.n_coordinates)
-
-
-def batch_kinematics(kin: MarkerKinematics, values: np.ndarray, with_jacobian: bool = True):
-    """(positions (F, n, 3), Jacobians (F, 3n, n_coordinates) or None) of F frames'
-    coordinate values: one Pinocchio pass per frame, the rest vectorised over frames and
-    markers. The Jacobians are folded per joint first (the columns that move a joint's
-    markers, then the fit's variables), then moved to each marker's point."""
-    pm, data = kin.pm, kin.data
-    n_f = len(values)
-    placements = np.empty((n_f, len(kin.joints), 4, 4))
-    q = np.zeros((n_f, pm.nq))
-    q[:, kin.index] = kin.problem.coordinate_values(values) * kin.mult + kin.offset
-    if with_jacobian:
-        jac = np.empty((n_f, 6, kin.fold.shape[0]))
-        for f in range(n_f):
-            pin.computeJointJacobians(pm, data, q[f])
-            oMi = data.oMi.tolist()
-            placements[f] = [oMi[j].homogeneous for j in kin.joints]
-            jac[f] = data.J
-    else:
-        for f in range(n_f):
-            pin.forwardKinematics(pm, data, q[f])
-            oMi = data.oMi.tolist()
-            placements[f] = [oMi[j].homogeneous for j in kin.joints]
-    t = placements[:, kin.joint_of_marker]  # (F, n, 4, 4)
-    pos = (t[..., :3, :3] @ kin.in_joint[None, :, :, None])[..., 0] + t[..., :3, 3]
-    if not with_jacobian:
-        return pos, None
-    # per joint: world-frame columns (linear at the ground origin, angular) of the fit's
-    # variables that move the joint's markers; then v_p = v_O + w x p = v_O - [p]x w
-    per_joint = (jac[:, None] * kin.joint_moves[None]) @ kin.fold  # (F, n_joints, 6, n)
-    to_point = (pos @ SHIFT_TO_POINT).reshape((*pos.shape, 6)) + SHIFT_AT_ORIGIN  # [I, -[p]x]
-    lin = to_point @ per_joint[:, kin.joint_of_marker]  # (F, n, 3, n)
-    return pos, lin.reshape(n_f, -1, lin.shape[-1])
-
-
-#: [I, -[p]x] = SHIFT_AT_ORIGIN + (p @ SHIFT_TO_POINT) as (3, 6): moves a spatial velocity's
-#: (linear at the origin, angular) columns to the point p (v_p = v_O + w x p)
-SHIFT_AT_ORIGIN = np.hstack([np.eye(3), np.zeros((3, 3))])
-SHIFT_TO_POINT = np.zeros((3, 3, 6))
-for _k in range(3):
-    _e = np.zeros(3)
-    _e[_k] = 1.0
-    SHIFT_TO_POINT[_k, :, 3:] = -np.cross(_e, np.eye(3)).T  # -[e_k]x (cross gives its rows)
-SHIFT_TO_POINT = SHIFT_TO_POINT.reshape(3, 18)
-
-
-def batch_normal_equations(kin: MarkerKinematics, values, measured, weights, refs):
-    """The Gauss-Newton normal equations of F frames: (cost (F,), gradient g = J^T r (F, n),
-    h = J^T J (F, n, n)), r and J the weighted residuals of :func:`residuals` and their
-    Jacobian (so the cost's gradient is 2 g)."""
-    p = kin.problem
-    n_f = len(values)
-    pos, jac = batch_kinematics(kin, values)
-    w3 = np.repeat(weights, 3, axis=1)  # (F, 3 n_markers)
-    e = (pos - measured).reshape(n_f, -1)
-    wj = jac * w3[..., None]
-    h = jac.transpose(0, 2, 1) @ wj
-    g = (wj.transpose(0, 2, 1) @ e[..., None])[..., 0]
-    d = values[:, p.task_index] - refs  # coordinate tasks: weight (q - reference)^2
-    cost = np.einsum("fi,fi->f", w3, e * e) + (d * d) @ p.task_weights
-    if p.tasks_distinct:
-        g[:, p.task_index] += p.task_weights * d
-        h[:, p.task_index, p.task_index] += p.task_weights
-    else:  # two tasks on one coordinate: both terms count
-        frames = np.arange(n_f)[:, None]
-        np.add.at(g, (frames, p.task_index[None, :]), p.task_weights * d)
-        np.add.at(h, (frames, p.task_index[None, :], p.task_index[None, :]), p.task_weights)
-    return cost, g, h
-
-
 def solve_frames(kin, start, measured, weights, refs, tolerance, max_iterations=MAX_ITERATIONS):
-    """:func:`solve_frame` on every frame at once (each frame its own damping and stop):
-    (values (F, n), iterations (F,))."""
+    """Bounded Levenberg-Marquardt on every frame at once (each frame its own damping, step
+    and stop): (values (F, n), iterations (F,)). A frame takes Gauss-Newton steps until a
+    step is shorter than :data:`NEWTON_RADIUS`, then Newton steps (the Gauss-Newton Hessian
+    plus the residuals' curvature) while they lower its cost; a Newton step that does not
+    ends Newton's method for that frame (Gauss-Newton from there, as :func:`solve_frame`)."""
     p = kin.problem
     x = np.clip(start, p.lower, p.upper)
-    n_f, n = x.shape
+    n_f = len(x)
     iterations = np.zeros(n_f, dtype=int)
     lam = np.full(n_f, 1e-9)
     active = np.arange(n_f)
-    cost, g, h = batch_normal_equations(kin, x, measured, weights, refs)
-    eye = np.eye(n)
+    newton = np.zeros(n_f, dtype=bool)  # this frame's next step is a Newton step
+    allowed = np.full(n_f, kin.has_curvature)  # no Newton step of this frame failed
+    cost, g, h, _ = normal_equations(kin, batch_kinematics(kin, x), x, measured, weights, refs)
+    curv = np.zeros_like(h)
     for _ in range(max_iterations):
         if active.size == 0:
             break
-        xa, ga, ha = x[active], g[active], h[active]
-        held = ((xa <= p.lower) & (ga > 0)) | ((xa >= p.upper) & (ga < 0))
-        diag = np.einsum("fii->fi", ha)
-        ha = ha + (lam[active, None] * (diag + 1e-12))[:, :, None] * eye
-        free = (~held).astype(float)
-        ha = ha * free[:, :, None] * free[:, None, :] + (held[:, :, None] * eye)
-        step = np.linalg.solve(ha, (-ga * free)[..., None])[..., 0]
+        xa, ga = x[active], g[active]
+        step = bounded_steps(p, xa, ga, h[active], curv[active], newton[active], lam[active])
         x_new = np.clip(xa + step, p.lower, p.upper)
         iterations[active] += 1
         # a step below the tolerance ends the frame there, without evaluating its end
-        last = np.abs(x_new - xa).max(axis=1) < tolerance
+        size = np.abs(x_new - xa).max(axis=1)
+        last = size < tolerance
         x[active[last]] = x_new[last]
-        active, x_new = active[~last], x_new[~last]
+        active, x_new, size = active[~last], x_new[~last], size[~last]
         if active.size == 0:
             break
-        cost_new, g_new, h_new = batch_normal_equations(
-            kin, x_new, measured[active], weights[active], refs[active]
-        )
+        near = allowed[active] & (size < NEWTON_RADIUS)  # their next step: Newton's, if taken
+        cost_new, g_new, h_new, s_new = normal_equations(
+            kin, batch_kinematics(kin, x_new), x_new, measured[active], weights[active],
+            refs[active], curvature=near,
+        )  # fmt: skip
         better = cost_new <= cost[active] * (1.0 + 1e-12)
         take = active[better]
         x[take], g[take], h[take], cost[take] = (
             x_new[better], g_new[better], h_new[better], cost_new[better],
         )  # fmt: skip
+        if s_new is not None:
+            curv[take] = s_new[better]
         lam[take] = np.maximum(lam[take] * 0.1, 1e-12)
-        lam[active[~better]] *= 10.0
+        worse = active[~better]
+        lam[worse[~newton[worse]]] *= 10.0  # a Newton step that failed: Gauss-Newton first
+        allowed[worse[newton[worse]]] = False
+        newton[worse] = False
+        newton[take] = near[better]
         active = active[lam[active] <= 1e10]
     return x, iterations
+
+
+def bounded_steps(p: MarkerProblem, x, g, h, curv, newton, lam) -> np.ndarray:
+    """(F, n) the damped steps of F frames: ``(H + lam diag(H)) step = -g`` with ``H`` the
+    Gauss-Newton half Hessian ``h``, plus the curvature where ``newton``; coordinates at a
+    bound that the gradient pushes outward are held (step 0)."""
+    n = x.shape[1]
+    eye = np.eye(n)
+    hess = h + newton[:, None, None] * curv
+    diag = np.einsum("fii->fi", hess)
+    hess = hess + (lam[:, None] * (np.abs(diag) + 1e-12))[:, :, None] * eye
+    held = ((x <= p.lower) & (g > 0)) | ((x >= p.upper) & (g < 0))
+    if held.any():
+        free = (~held).astype(float)
+        hess = hess * free[:, :, None] * free[:, None, :] + (held[:, :, None] * eye)
+        g = g * free
+    return np.linalg.solve(hess, -g[..., None])[..., 0]
 
 
 def weighted_objective(problem: MarkerProblem, values, pos, measured, weights, refs):
@@ -362,15 +254,15 @@ def residuals(kin: MarkerKinematics, values, measured, weights, refs):
     """Weighted residual vector and its Jacobian for one frame (``measured`` without NaN:
     missing markers have weight 0)."""
     p = kin.problem
-    pos, jac = kin.evaluate(values)
-    sw = np.sqrt(weights)[:, None]
-    r_m = (sw * (pos - measured)).reshape(-1)
+    batch = batch_kinematics(kin, values[None])
+    pos, jac = batch.positions_m[0], marker_jacobians(kin, batch)[0]
+    sw = np.sqrt(np.repeat(weights, 3))
+    r_m = sw * (pos - measured).reshape(-1)
     st = np.sqrt(p.task_weights)
     r = np.concatenate([r_m, st * (values[p.task_index] - refs)])
-    j_m = (sw[:, :, None] * jac).reshape(-1, len(values))
     j_c = np.zeros((len(p.task_index), len(values)))
     j_c[np.arange(len(p.task_index)), p.task_index] = st
-    return r, np.vstack([j_m, j_c])
+    return r, np.vstack([sw[:, None] * jac, j_c])
 
 
 def solve_frame(kin, start, measured, weights, refs, tolerance, max_iterations=MAX_ITERATIONS):
@@ -523,7 +415,7 @@ def inverse_kinematics(
         x = values[block[-1]]
         velocity = x - previous
         k = block[-1] + 1
-    pos, _ = batch_kinematics(kin, values, with_jacobian=False)
+    pos = batch_kinematics(kin, values, with_jacobian=False).positions_m
     objective = weighted_objective(kin.problem, values, pos, filled, frame_weights, refs)
     errors = np.where(present, np.linalg.norm(pos - measured, axis=2), np.nan)
     coords = model.independent_coordinates

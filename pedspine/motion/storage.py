@@ -151,7 +151,8 @@ def storage_text(storage: Storage) -> str:
         "\t".join(("time", *storage.labels)),
     ]
     table = np.column_stack([storage.time_s, storage.values])
-    body = ["\t".join(f"{v:16.8f}" for v in row) for row in table]
+    row_format = "\t".join(["%16.8f"] * table.shape[1])
+    body = [row_format % tuple(row) for row in table.tolist()]
     return "\n".join(head + body) + "\n"
 
 

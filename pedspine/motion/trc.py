@@ -119,7 +119,18 @@ def _row(fields: list[str], n: int) -> np.ndarray:
 
 
 def _table(lines: list[str], path: Path, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """(times, (n_frames, 3 n) values) of the data rows."""
+    """(times, (n_frames, 3 n) values) of the data rows: all at once where every row is a
+    frame number, a time and 3 n numbers (the common case; a trailing tab is not a field),
+    else row by row (empty fields, missing trailing fields and words are NaN)."""
+    data = [line.rstrip() for line in lines[5:] if line.strip()]  # trailing tabs: none
+    fields = "\t".join(data).split("\t")
+    if data and len(fields) == len(data) * (2 + 3 * n):
+        try:
+            table = np.array(fields, dtype=float).reshape(len(data), 2 + 3 * n)
+        except ValueError:  # an empty field or a word: row by row
+            pass
+        else:
+            return table[:, 1].copy(), table[:, 2:]
     times, rows = [], []
     for k, line in enumerate(lines[5:], start=6):
         if not line.strip():
