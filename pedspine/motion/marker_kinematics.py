@@ -105,8 +105,12 @@ class MarkerKinematics:
         if problem.expand is not None:  # the Jacobian's columns: the fit's variables
             fold = fold @ problem.expand
         self.fold = fold
-        self.joint_fold = self.joint_moves[:, :, None] * fold[None]  # (n_joints, n_ext, n)
-        self.n_coordinates = fold.shape[1]
+        n_joints, self.n_coordinates = len(self.joints), fold.shape[1]
+        # (n_ext, n_joints * n): each joint's columns that move it, folded, side by side
+        joint_fold = self.joint_moves[:, :, None] * fold[None]  # (n_joints, n_ext, n)
+        self.joint_fold = np.ascontiguousarray(joint_fold.transpose(1, 0, 2)).reshape(
+            -1, n_joints * self.n_coordinates
+        )
         # (n_joints, n_markers): which joint each marker hangs from
         self.markers_of_joint = (
             self.joint_of_marker[None, :] == np.arange(len(self.joints))[:, None]
@@ -157,7 +161,9 @@ def batch_kinematics(kin: MarkerKinematics, values: np.ndarray, with_jacobian: b
     pos = (t[..., :3, :3] @ kin.in_joint[None, :, :, None])[..., 0] + t[..., :3, 3]
     if not with_jacobian:
         return MarkerBatch(pos, None, None)
-    return MarkerBatch(pos, jac[:, None] @ kin.joint_fold[None], jac)
+    # one matmul for every frame and joint: (F 6, n_ext) @ (n_ext, n_joints n)
+    cols = (jac.reshape(-1, jac.shape[2]) @ kin.joint_fold).reshape(n_f, 6, len(kin.joints), -1)
+    return MarkerBatch(pos, np.ascontiguousarray(cols.transpose(0, 2, 1, 3)), jac)
 
 
 def marker_jacobians(kin: MarkerKinematics, batch: MarkerBatch) -> np.ndarray:
@@ -231,7 +237,7 @@ def normal_equations(
     p = kin.problem
     n_f = len(values)
     sums, _, cost = marker_sums(kin, batch.positions_m, measured, weights)
-    blocks = sums @ JOINT_BLOCKS  # (F, n_joints, 60)
+    blocks = (sums.reshape(-1, 25) @ JOINT_BLOCKS).reshape(*sums.shape[:2], 60)
     m = blocks[..., :36].reshape(*blocks.shape[:2], 6, 6)
     cols = batch.joint_columns  # (F, n_joints, 6, n)
     stacked = cols.reshape(n_f, -1, cols.shape[-1])
@@ -264,4 +270,9 @@ def residual_curvature(kin: MarkerKinematics, curv_blocks, world_columns) -> np.
     u = (world_columns[:, 3:].transpose(0, 2, 1) @ d.transpose(0, 2, 1)) * kin.ancestor
     s = u + u.transpose(0, 2, 1)
     s -= u * np.eye(u.shape[1])
-    return kin.fold.T @ s @ kin.fold
+    # fold^T s fold = (s fold)^T fold (s is symmetric), as two 2-D matmuls
+    n_ext, n = kin.fold.shape
+    sf = (s.reshape(-1, n_ext) @ kin.fold).reshape(n_f, n_ext, n)
+    return (np.ascontiguousarray(sf.transpose(0, 2, 1)).reshape(-1, n_ext) @ kin.fold).reshape(
+        n_f, n, n
+    )
