@@ -17,7 +17,15 @@ import pytest
 from motion_data import IK_SETUP, import_model
 
 from pedspine.motion.coordinates import pin_configuration
-from pedspine.motion.inverse_kinematics import prepare, residuals, solve_frames
+from pedspine.motion.frame_solver import (
+    CHAINS,
+    FrameData,
+    chain_bounds,
+    residuals,
+    solve_frames,
+    solve_trial,
+)
+from pedspine.motion.inverse_kinematics import prepare
 from pedspine.motion.marker_kinematics import batch_kinematics, marker_jacobians, normal_equations
 from pedspine.motion.setup import read_ik_setup
 
@@ -26,6 +34,7 @@ FD_TOL = 1e-7  # m per rad (central differences: error ~ step^2 * curvature)
 SAME_TOL = 1e-10  # two formulations of the same numbers
 HESSIAN_FD_TOL = 1e-6  # m^2 per rad^2: central differences of the gradient (step 1e-6)
 SAME_MINIMUM_TOL = 1e-6  # rad or m: two solvers' answers to a tolerance of 1e-9
+SAME_CONVERGENCE = 5e-4  # rad or m: two orders of solving, each stopping at a step of 1e-5
 
 
 @pytest.fixture(scope="module")
@@ -176,3 +185,46 @@ def test_newton_and_gauss_newton_reach_the_same_minimum(gait):
         worst = np.abs(x - minimum).max()
         assert worst < SAME_MINIMUM_TOL, f"subject01 frames {frames}: {label} off by {worst:.1e}"
     assert it_newton.sum() < it_gauss.sum(), f"iterations: Newton {it_newton}, GN {it_gauss}"
+
+
+@pytest.fixture(scope="module")
+def walk_frames(tmp_path_factory):
+    """subject01's walk 0.4-1.6 s (73 frames) as the frame solver reads it, and the start."""
+    model = import_model(tmp_path_factory.mktemp("subject01_walk"))
+    setup = dataclasses.replace(read_ik_setup(IK_SETUP), time_range_s=(0.4, 1.6))
+    trial = prepare(model, setup, None, "clamped", "error")
+    p = trial.kinematics.problem
+    data = FrameData(np.nan_to_num(trial.measured_m), p.weights * trial.present, trial.references)
+    default = np.array([model.coordinate(c).default_si for c in model.independent_coordinates])
+    return trial.kinematics, data, default, model.independent_coordinates
+
+
+def test_chains_reach_the_frame_by_frame_warm_starts(walk_frames):
+    """The frames solved in 12 chains side by side equal one chain (every frame from its
+    predecessor, as OpenSim), to the solver's convergence."""
+    kin, data, default, _ = walk_frames
+    chained = solve_trial(kin, data, default, 1e-5)
+    single = solve_trial(kin, data, default, 1e-5, chains=1)
+    assert len(chained.chains) > 1 and len(single.chains) == 1
+    worst = np.abs(chained.values - single.values).max()
+    assert worst < SAME_CONVERGENCE, f"subject01 walk: chains vs one chain {worst:.1e}"
+    assert chained.restarted == (), f"chains started elsewhere: {chained.restarted}"
+
+
+def test_a_chain_started_elsewhere_is_solved_again_from_its_predecessor(walk_frames):
+    """Chains whose own start (here the default pose turned 180 deg about the vertical and
+    shifted 1 m) leads elsewhere are solved again from a warm start: the answer is one
+    chain's."""
+    kin, data, default, names = walk_frames
+    p = kin.problem
+    bad = default.copy()
+    for name, value in (("pelvis_rotation", np.pi), ("pelvis_tx", 1.0), ("pelvis_tz", 1.0)):
+        bad[names.index(name)] = value  # rad, m
+    n_chains = len(chain_bounds(len(data.weights), CHAINS))
+    seeds = np.tile(np.clip(bad, p.lower, p.upper), (n_chains, 1))
+    seeds[0] = default
+    solution = solve_trial(kin, data, default, 1e-5, seeds=seeds)
+    single = solve_trial(kin, data, default, 1e-5, chains=1)
+    assert solution.restarted, "no chain was started elsewhere: the test tests nothing"
+    worst = np.abs(solution.values - single.values).max()
+    assert worst < SAME_CONVERGENCE, f"subject01 walk, bad seeds: vs one chain {worst:.1e}"

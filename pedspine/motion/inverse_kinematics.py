@@ -9,12 +9,11 @@ nearest the start time to the one nearest the end time (OpenSim's
 ``getNearestRowIndexForTime``). Joint limits: as OpenSim's assembler, a coordinate's range
 bounds it when the coordinate is *clamped*; ``limits="all"`` bounds every coordinate.
 
-Warm starts: the first frame starts from the model's default pose (as OpenSim's); then frames
-are solved in blocks of :data:`BLOCK_FRAMES`, each frame of a block started from the last
-solved frame moved on at its last velocity (linear extrapolation), the block's frames solved
-together with the work vectorised over frames; a frame that does not converge that way is
-solved again from its predecessor's solution. OpenSim warm-starts each frame from the previous
-one; both follow the same minimum along the motion (the tests compare every frame).
+Warm starts: as OpenSim's, every frame is the minimum reached from its predecessor's solution
+(the first frame's from the model's default pose); the frames are solved in chains of
+consecutive frames side by side, the work vectorised over the chains
+(:mod:`pedspine.motion.frame_solver`, which also checks each chain's first frame against a
+warm start from its predecessor). The tests compare every frame with OpenSim's.
 
 Solved on Pinocchio by a bounded Levenberg-Marquardt on the free coordinates (those at a bound
 that the gradient pushes outward held there): Gauss-Newton steps while a frame is far from its
@@ -38,24 +37,14 @@ import numpy as np
 from ..exceptions import InvalidValueError, MotionFileError, UnknownNameError, close_names
 from ..model import Model
 from .coordinates import motion_storage
-from .marker_kinematics import (
-    MarkerKinematics,
-    MarkerProblem,
-    batch_kinematics,
-    marker_jacobians,
-    normal_equations,
-)
+from .frame_solver import FrameData, residuals, solve_trial
+from .marker_kinematics import MarkerKinematics, MarkerProblem, batch_kinematics
 from .setup import InverseKinematicsSetup, read_ik_setup
 from .storage import Storage, read_storage, write_storage
 from .trc import MarkerTrajectories, read_trc
 from .written import write_rows
 
 LIMITS = ("clamped", "all")
-#: frames solved together, started from the last solved frame moved on at its velocity
-BLOCK_FRAMES = 8
-MAX_ITERATIONS = 200
-#: a frame's step shorter than this (rad or m) starts Newton's method for it
-NEWTON_RADIUS = 0.05
 GAPS = ("error", "skip")
 
 
@@ -174,125 +163,11 @@ def marker_problem(
     )  # fmt: skip
 
 
-def solve_frames(kin, start, measured, weights, refs, tolerance, max_iterations=MAX_ITERATIONS):
-    """Bounded Levenberg-Marquardt on every frame at once (each frame its own damping, step
-    and stop): (values (F, n), iterations (F,)). A frame takes Gauss-Newton steps until a
-    step is shorter than :data:`NEWTON_RADIUS`, then Newton steps (the Gauss-Newton Hessian
-    plus the residuals' curvature) while they lower its cost; a Newton step that does not
-    ends Newton's method for that frame (Gauss-Newton from there, as :func:`solve_frame`)."""
-    p = kin.problem
-    x = np.clip(start, p.lower, p.upper)
-    n_f = len(x)
-    iterations = np.zeros(n_f, dtype=int)
-    lam = np.full(n_f, 1e-9)
-    active = np.arange(n_f)
-    newton = np.zeros(n_f, dtype=bool)  # this frame's next step is a Newton step
-    allowed = np.full(n_f, kin.has_curvature)  # no Newton step of this frame failed
-    cost, g, h, _ = normal_equations(kin, batch_kinematics(kin, x), x, measured, weights, refs)
-    curv = np.zeros_like(h)
-    for _ in range(max_iterations):
-        if active.size == 0:
-            break
-        xa, ga = x[active], g[active]
-        step = bounded_steps(p, xa, ga, h[active], curv[active], newton[active], lam[active])
-        x_new = np.clip(xa + step, p.lower, p.upper)
-        iterations[active] += 1
-        # a step below the tolerance ends the frame there, without evaluating its end
-        size = np.abs(x_new - xa).max(axis=1)
-        last = size < tolerance
-        x[active[last]] = x_new[last]
-        active, x_new, size = active[~last], x_new[~last], size[~last]
-        if active.size == 0:
-            break
-        near = allowed[active] & (size < NEWTON_RADIUS)  # their next step: Newton's, if taken
-        cost_new, g_new, h_new, s_new = normal_equations(
-            kin, batch_kinematics(kin, x_new), x_new, measured[active], weights[active],
-            refs[active], curvature=near,
-        )  # fmt: skip
-        better = cost_new <= cost[active] * (1.0 + 1e-12)
-        take = active[better]
-        x[take], g[take], h[take], cost[take] = (
-            x_new[better], g_new[better], h_new[better], cost_new[better],
-        )  # fmt: skip
-        if s_new is not None:
-            curv[take] = s_new[better]
-        lam[take] = np.maximum(lam[take] * 0.1, 1e-12)
-        worse = active[~better]
-        lam[worse[~newton[worse]]] *= 10.0  # a Newton step that failed: Gauss-Newton first
-        allowed[worse[newton[worse]]] = False
-        newton[worse] = False
-        newton[take] = near[better]
-        active = active[lam[active] <= 1e10]
-    return x, iterations
-
-
-def bounded_steps(p: MarkerProblem, x, g, h, curv, newton, lam) -> np.ndarray:
-    """(F, n) the damped steps of F frames: ``(H + lam diag(H)) step = -g`` with ``H`` the
-    Gauss-Newton half Hessian ``h``, plus the curvature where ``newton``; coordinates at a
-    bound that the gradient pushes outward are held (step 0)."""
-    n = x.shape[1]
-    eye = np.eye(n)
-    hess = h + newton[:, None, None] * curv
-    diag = np.einsum("fii->fi", hess)
-    hess = hess + (lam[:, None] * (np.abs(diag) + 1e-12))[:, :, None] * eye
-    held = ((x <= p.lower) & (g > 0)) | ((x >= p.upper) & (g < 0))
-    if held.any():
-        free = (~held).astype(float)
-        hess = hess * free[:, :, None] * free[:, None, :] + (held[:, :, None] * eye)
-        g = g * free
-    return np.linalg.solve(hess, -g[..., None])[..., 0]
-
-
 def weighted_objective(problem: MarkerProblem, values, pos, measured, weights, refs):
     """(F,) the weighted objective of F frames from their marker positions (F, n, 3)."""
     markers = np.einsum("fk,fk->f", weights, ((pos - measured) ** 2).sum(axis=2))
     tasks = ((values[:, problem.task_index] - refs) ** 2) @ problem.task_weights
     return markers + tasks
-
-
-def residuals(kin: MarkerKinematics, values, measured, weights, refs):
-    """Weighted residual vector and its Jacobian for one frame (``measured`` without NaN:
-    missing markers have weight 0)."""
-    p = kin.problem
-    batch = batch_kinematics(kin, values[None])
-    pos, jac = batch.positions_m[0], marker_jacobians(kin, batch)[0]
-    sw = np.sqrt(np.repeat(weights, 3))
-    r_m = sw * (pos - measured).reshape(-1)
-    st = np.sqrt(p.task_weights)
-    r = np.concatenate([r_m, st * (values[p.task_index] - refs)])
-    j_c = np.zeros((len(p.task_index), len(values)))
-    j_c[np.arange(len(p.task_index)), p.task_index] = st
-    return r, np.vstack([sw[:, None] * jac, j_c])
-
-
-def solve_frame(kin, start, measured, weights, refs, tolerance, max_iterations=MAX_ITERATIONS):
-    """Bounded Levenberg-Marquardt from ``start`` (Gauss-Newton while the cost falls):
-    (values, iterations). Coordinates at a bound that the gradient pushes outward are held."""
-    p = kin.problem
-    x = np.clip(start, p.lower, p.upper)
-    r, jac = residuals(kin, x, measured, weights, refs)
-    cost = r @ r
-    lam = 1e-9
-    for it in range(1, max_iterations + 1):
-        g = jac.T @ r
-        free = ~(((x <= p.lower) & (g > 0)) | ((x >= p.upper) & (g < 0)))
-        jf = jac[:, free]
-        h = jf.T @ jf
-        step = np.zeros_like(x)
-        step[free] = np.linalg.solve(h + lam * np.diag(np.diag(h) + 1e-12), -g[free])
-        x_new = np.clip(x + step, p.lower, p.upper)
-        if np.abs(x_new - x).max() < tolerance:  # the last step, its end not evaluated
-            return x_new, it
-        r_new, jac_new = residuals(kin, x_new, measured, weights, refs)
-        cost_new = r_new @ r_new
-        if cost_new <= cost * (1.0 + 1e-12):
-            x, r, jac, cost = x_new, r_new, jac_new, cost_new
-            lam = max(lam * 0.1, 1e-12)
-        else:
-            lam *= 10.0
-            if lam > 1e10:
-                return x, it
-    return x, max_iterations
 
 
 def tracked_markers(
@@ -390,31 +265,10 @@ def inverse_kinematics(
     x = np.array(defaults)
     if kin.problem.expand is not None:  # the drivers' defaults (the levels' are 0 as theirs)
         x = np.linalg.lstsq(kin.problem.expand, x, rcond=None)[0]
-    values = np.empty((len(times), len(x)))
-    iterations = np.zeros(len(times), dtype=int)
     filled = np.nan_to_num(measured)
     frame_weights = kin.problem.weights * present
-    # the first frame from the default pose; then blocks of frames, each started from the
-    # last solved frame moved on at its velocity, solved together (vectorised over frames)
-    x, iterations[0] = solve_frame(kin, x, filled[0], frame_weights[0], refs[0], tolerance)
-    values[0] = x
-    velocity = np.zeros_like(x)
-    k = 1
-    while k < len(times):
-        block = np.arange(k, min(k + BLOCK_FRAMES, len(times)))
-        starts = x + velocity * (block - (k - 1))[:, None]
-        v, iterations[block] = solve_frames(
-            kin, starts, filled[block], frame_weights[block], refs[block], tolerance
-        )
-        values[block] = v
-        for j in block[iterations[block] >= MAX_ITERATIONS]:  # not converged: frame by frame
-            values[j], iterations[j] = solve_frame(
-                kin, values[j - 1], filled[j], frame_weights[j], refs[j], tolerance
-            )
-        previous = values[block[-2]] if len(block) > 1 else x
-        x = values[block[-1]]
-        velocity = x - previous
-        k = block[-1] + 1
+    solution = solve_trial(kin, FrameData(filled, frame_weights, refs), x, tolerance)
+    values, iterations = solution.values, solution.iterations
     pos = batch_kinematics(kin, values, with_jacobian=False).positions_m
     objective = weighted_objective(kin.problem, values, pos, filled, frame_weights, refs)
     errors = np.where(present, np.linalg.norm(pos - measured, axis=2), np.nan)

@@ -1,0 +1,362 @@
+"""The solver of inverse kinematics: a bounded Levenberg-Marquardt per frame (Gauss-Newton
+steps far from the minimum, Newton steps near it), run on many frames at once.
+
+A trial's frames are solved in :data:`CHAINS` chains of consecutive frames, side by side: each
+chain's first frame starts from the model's default pose (as OpenSim's first frame), every
+other frame from its predecessor's solution or, where that has the lower cost, from it moved
+on at the chain's last velocity (linear extrapolation over one frame). The chains advance
+independently (a chain whose frame has converged takes its next frame while the others still
+iterate), so the work of every iteration is vectorised over the chains. Then each chain's
+first frame (but the trial's) is solved again from its predecessor, the last frame of the
+chain before, as OpenSim's frame-by-frame warm start would: where that lands elsewhere than
+the chain's start (another minimum), the chain is solved again from there. So every frame is
+the minimum a warm start from its predecessor reaches, as in OpenSim (the tests compare every
+frame with OpenSim's).
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+
+from .marker_kinematics import (
+    MarkerKinematics,
+    MarkerProblem,
+    batch_kinematics,
+    marker_jacobians,
+    normal_equations,
+)
+
+MAX_ITERATIONS = 200
+#: a frame's step shorter than this (rad or m) starts Newton's method for it
+NEWTON_RADIUS = 0.05
+#: chains of consecutive frames solved side by side
+CHAINS = 12
+EXTRAPOLATE = 1.0
+#: a chain's first frame and its warm-started solve agree within this (rad or m): the same
+#: minimum (two solves stopping at a step of 1e-5 agree to about 2e-4; another minimum is
+#: tenths away)
+SAME_MINIMUM = 1e-3
+
+
+@dataclass(frozen=True)
+class FrameData:
+    """What the fit of every frame reads: (n_frames, n_markers, 3) measured positions without
+    NaN (missing markers have weight 0), (n_frames, n_markers) weights, (n_frames, n_tasks)
+    coordinate-task references."""
+
+    measured_m: np.ndarray
+    weights: np.ndarray
+    references: np.ndarray
+
+    def rows(self, frames):
+        """(measured, weights, references) of some frames."""
+        return self.measured_m[frames], self.weights[frames], self.references[frames]
+
+
+def solve_frames(kin, start, measured, weights, refs, tolerance, max_iterations=MAX_ITERATIONS):
+    """Bounded Levenberg-Marquardt on every frame at once (each frame its own damping, step
+    and stop): (values (F, n), iterations (F,)). A frame takes Gauss-Newton steps until a
+    step is shorter than :data:`NEWTON_RADIUS`, then Newton steps (the Gauss-Newton Hessian
+    plus the residuals' curvature) while they lower its cost; a Newton step that does not
+    ends Newton's method for that frame (Gauss-Newton from there, as :func:`solve_frame`)."""
+    p = kin.problem
+    x = np.clip(start, p.lower, p.upper)
+    n_f = len(x)
+    iterations = np.zeros(n_f, dtype=int)
+    lam = np.full(n_f, 1e-9)
+    active = np.arange(n_f)
+    newton = np.zeros(n_f, dtype=bool)  # this frame's next step is a Newton step
+    allowed = np.full(n_f, kin.has_curvature)  # no Newton step of this frame failed
+    cost, g, h, _ = normal_equations(kin, batch_kinematics(kin, x), x, measured, weights, refs)
+    curv = np.zeros_like(h)
+    for _ in range(max_iterations):
+        if active.size == 0:
+            break
+        xa, ga = x[active], g[active]
+        step = bounded_steps(p, xa, ga, h[active], curv[active], newton[active], lam[active])
+        x_new = np.clip(xa + step, p.lower, p.upper)
+        iterations[active] += 1
+        # a step below the tolerance ends the frame there, without evaluating its end
+        size = np.abs(x_new - xa).max(axis=1)
+        last = size < tolerance
+        x[active[last]] = x_new[last]
+        active, x_new, size = active[~last], x_new[~last], size[~last]
+        if active.size == 0:
+            break
+        near = allowed[active] & (size < NEWTON_RADIUS)  # their next step: Newton's, if taken
+        cost_new, g_new, h_new, s_new = normal_equations(
+            kin, batch_kinematics(kin, x_new), x_new, measured[active], weights[active],
+            refs[active], curvature=near,
+        )  # fmt: skip
+        better = cost_new <= cost[active] * (1.0 + 1e-12)
+        take = active[better]
+        x[take], g[take], h[take], cost[take] = (
+            x_new[better], g_new[better], h_new[better], cost_new[better],
+        )  # fmt: skip
+        if s_new is not None:
+            curv[take] = s_new[better]
+        lam[take] = np.maximum(lam[take] * 0.1, 1e-12)
+        worse = active[~better]
+        lam[worse[~newton[worse]]] *= 10.0  # a Newton step that failed: Gauss-Newton first
+        allowed[worse[newton[worse]]] = False
+        newton[worse] = False
+        newton[take] = near[better]
+        active = active[lam[active] <= 1e10]
+    return x, iterations
+
+
+def bounded_steps(p: MarkerProblem, x, g, h, curv, newton, lam) -> np.ndarray:
+    """(F, n) the damped steps of F frames: ``(H + lam diag(H)) step = -g`` with ``H`` the
+    Gauss-Newton half Hessian ``h``, plus the curvature where ``newton``; coordinates at a
+    bound that the gradient pushes outward are held (step 0)."""
+    n = x.shape[1]
+    eye = np.eye(n)
+    hess = h + newton[:, None, None] * curv
+    diag = np.einsum("fii->fi", hess)
+    hess = hess + (lam[:, None] * (np.abs(diag) + 1e-12))[:, :, None] * eye
+    held = ((x <= p.lower) & (g > 0)) | ((x >= p.upper) & (g < 0))
+    if held.any():
+        free = (~held).astype(float)
+        hess = hess * free[:, :, None] * free[:, None, :] + (held[:, :, None] * eye)
+        g = g * free
+    return np.linalg.solve(hess, -g[..., None])[..., 0]
+
+
+def residuals(kin: MarkerKinematics, values, measured, weights, refs):
+    """Weighted residual vector and its Jacobian for one frame (``measured`` without NaN:
+    missing markers have weight 0)."""
+    p = kin.problem
+    batch = batch_kinematics(kin, values[None])
+    pos, jac = batch.positions_m[0], marker_jacobians(kin, batch)[0]
+    sw = np.sqrt(np.repeat(weights, 3))
+    r_m = sw * (pos - measured).reshape(-1)
+    st = np.sqrt(p.task_weights)
+    r = np.concatenate([r_m, st * (values[p.task_index] - refs)])
+    j_c = np.zeros((len(p.task_index), len(values)))
+    j_c[np.arange(len(p.task_index)), p.task_index] = st
+    return r, np.vstack([sw[:, None] * jac, j_c])
+
+
+def solve_frame(kin, start, measured, weights, refs, tolerance, max_iterations=MAX_ITERATIONS):
+    """Bounded Levenberg-Marquardt from ``start`` (Gauss-Newton while the cost falls):
+    (values, iterations). Coordinates at a bound that the gradient pushes outward are held."""
+    p = kin.problem
+    x = np.clip(start, p.lower, p.upper)
+    r, jac = residuals(kin, x, measured, weights, refs)
+    cost = r @ r
+    lam = 1e-9
+    for it in range(1, max_iterations + 1):
+        g = jac.T @ r
+        free = ~(((x <= p.lower) & (g > 0)) | ((x >= p.upper) & (g < 0)))
+        jf = jac[:, free]
+        h = jf.T @ jf
+        step = np.zeros_like(x)
+        step[free] = np.linalg.solve(h + lam * np.diag(np.diag(h) + 1e-12), -g[free])
+        x_new = np.clip(x + step, p.lower, p.upper)
+        if np.abs(x_new - x).max() < tolerance:  # the last step, its end not evaluated
+            return x_new, it
+        r_new, jac_new = residuals(kin, x_new, measured, weights, refs)
+        cost_new = r_new @ r_new
+        if cost_new <= cost * (1.0 + 1e-12):
+            x, r, jac, cost = x_new, r_new, jac_new, cost_new
+            lam = max(lam * 0.1, 1e-12)
+        else:
+            lam *= 10.0
+            if lam > 1e10:
+                return x, it
+    return x, max_iterations
+
+
+def chain_bounds(n_frames: int, chains: int) -> list[tuple[int, int]]:
+    """(first, end) of up to ``chains`` chains of consecutive frames covering the trial, each
+    at least :data:`MIN_CHAIN_FRAMES` long (one chain for a short trial)."""
+    n = max(1, min(chains, n_frames // MIN_CHAIN_FRAMES))
+    edges = np.linspace(0, n_frames, n + 1).round().astype(int)
+    return [(int(a), int(b)) for a, b in itertools.pairwise(edges) if b > a]
+
+
+#: the shortest chain: its start from the default pose costs about as much as 3 frames
+MIN_CHAIN_FRAMES = 8
+
+
+class ChainSolver:
+    """The state of :func:`solve_chains`: one slot per chain, holding its current frame."""
+
+    def __init__(self, kin: MarkerKinematics, data: FrameData, tolerance: float, n_slots: int):
+        self.kin, self.data, self.tolerance = kin, data, tolerance
+        n = kin.n_coordinates
+        self.frame = np.zeros(n_slots, dtype=int)
+        self.x = np.zeros((n_slots, n))
+        self.g = np.zeros((n_slots, n))
+        self.h = np.zeros((n_slots, n, n))
+        self.curv = np.zeros((n_slots, n, n))
+        self.cost = np.zeros(n_slots)
+        self.lam = np.zeros(n_slots)
+        self.newton = np.zeros(n_slots, dtype=bool)
+        self.allowed = np.zeros(n_slots, dtype=bool)
+        self.done = np.zeros(n_slots, dtype=bool)  # the slot's frame is finished
+        self.iterations = np.zeros(n_slots, dtype=int)
+
+    def load(self, slots, frames, starts) -> None:
+        """Put frames into slots, started at ``starts`` (evaluated by :meth:`evaluate`)."""
+        p = self.kin.problem
+        self.frame[slots] = frames
+        self.x[slots] = np.clip(starts, p.lower, p.upper)
+        self.lam[slots] = 1e-9
+        self.newton[slots] = False
+        self.allowed[slots] = self.kin.has_curvature
+        self.done[slots] = False
+        self.iterations[slots] = 0
+
+    def evaluate(self, slots, points, curvature):
+        """normal_equations of the slots' frames at ``points``."""
+        kin = self.kin
+        measured, weights, refs = self.data.rows(self.frame[slots])
+        batch = batch_kinematics(kin, points)
+        return normal_equations(kin, batch, points, measured, weights, refs, curvature)
+
+    def step(self, slots) -> tuple[np.ndarray, np.ndarray]:
+        """One step of every slot: (the new points, which slots' frames end with it)."""
+        p = self.kin.problem
+        x = self.x[slots]
+        step = bounded_steps(
+            p, x, self.g[slots], self.h[slots], self.curv[slots], self.newton[slots],
+            self.lam[slots],
+        )  # fmt: skip
+        x_new = np.clip(x + step, p.lower, p.upper)
+        self.iterations[slots] += 1
+        size = np.abs(x_new - x).max(axis=1)
+        ends = (size < self.tolerance) | (self.iterations[slots] >= MAX_ITERATIONS)
+        ends |= self.lam[slots] > 1e10  # no step lowers the cost: the frame stays where it is
+        x_new[self.lam[slots] > 1e10] = x[self.lam[slots] > 1e10]
+        return x_new, ends
+
+    def near(self, slots, x_new) -> np.ndarray:
+        """Which slots' next step is Newton's if their new points are taken."""
+        return self.allowed[slots] & (np.abs(x_new - self.x[slots]).max(axis=1) < NEWTON_RADIUS)
+
+    def accept(self, slots, x_new, evaluated, near) -> None:
+        """Levenberg-Marquardt's test of the slots' new points and the damping's update."""
+        cost_new, g_new, h_new, s_new = evaluated
+        better = cost_new <= self.cost[slots] * (1.0 + 1e-12)
+        take = slots[better]
+        self.x[take], self.g[take], self.h[take], self.cost[take] = (
+            x_new[better], g_new[better], h_new[better], cost_new[better],
+        )  # fmt: skip
+        if s_new is not None:
+            self.curv[take] = s_new[better]
+        self.lam[take] = np.maximum(self.lam[take] * 0.1, 1e-12)
+        worse = slots[~better]
+        self.lam[worse[~self.newton[worse]]] *= 10.0  # a failed Newton step: Gauss-Newton
+        self.allowed[worse[self.newton[worse]]] = False
+        self.newton[worse] = False
+        self.newton[take] = near[better]
+
+    def set_start(self, slots, points, evaluated, ahead=None, ahead_evaluated=None) -> None:
+        """The state of freshly loaded slots from their start's evaluation; given a second
+        candidate start (``ahead``: the predecessor moved on at the chain's velocity), each
+        slot starts from the one with the lower cost (so a far jump between frames does not
+        carry the frame off its predecessor's minimum)."""
+        cost, g, h, _ = evaluated
+        if ahead is not None:
+            cost_a, g_a, h_a, _ = ahead_evaluated
+            go = cost_a < cost
+            points = np.where(go[:, None], ahead, points)
+            cost, g, h = np.where(go, cost_a, cost), np.where(go[:, None], g_a, g), h.copy()
+            h[go] = h_a[go]
+        self.x[slots] = points
+        self.cost[slots], self.g[slots], self.h[slots] = cost, g, h
+        self.curv[slots] = 0.0
+
+
+def split(evaluated, start: int, stop: int):
+    """Rows start:stop of :func:`normal_equations`' answer (its curvature may be None)."""
+    return tuple(None if a is None else a[start:stop] for a in evaluated)
+
+
+def solve_chains(kin, data: FrameData, chains, starts, tolerance):
+    """Solve the frames of ``chains`` ((first, end) ranges), each chain's first frame from its
+    row of ``starts``, each later frame from its predecessor or from it moved on at the chain's
+    velocity, whichever has the lower cost:
+    (values (n_frames, n), iterations (n_frames,)) with the chains' frames filled (NaN and 0
+    elsewhere). One evaluation of the markers per iteration for every chain at once."""
+    n_frames = len(data.weights)
+    values = np.full((n_frames, kin.n_coordinates), np.nan)
+    iterations = np.zeros(n_frames, dtype=int)
+    first = np.array([a for a, _ in chains])
+    end = np.array([b for _, b in chains])
+    solver = ChainSolver(kin, data, tolerance, len(chains))
+    slots = np.arange(len(chains))
+    solver.load(slots, first, starts)
+    solver.set_start(slots, solver.x[slots], solver.evaluate(slots, solver.x[slots], None))
+    running = slots
+    while running.size:
+        x_new, ends = solver.step(running)
+        finished, going = running[ends], running[~ends]
+        values[solver.frame[finished]] = x_new[ends]
+        iterations[solver.frame[finished]] = solver.iterations[finished]
+        refill = finished[solver.frame[finished] + 1 < end[finished]]
+        nxt = solver.frame[refill] + 1
+        last = values[nxt - 1]
+        before = np.where((nxt - 2 >= first[refill])[:, None], values[np.maximum(nxt - 2, 0)], last)
+        solver.load(refill, nxt, last)
+        # one evaluation: the going slots' new points and, for each refilled slot, its
+        # predecessor's solution and that moved on at the chain's velocity
+        both = np.concatenate([going, refill, refill])
+        if both.size:
+            near = solver.near(going, x_new[~ends])
+            curvature = np.concatenate([near, np.zeros(2 * len(refill), dtype=bool)])
+            ahead = np.clip(last + (last - before), kin.problem.lower, kin.problem.upper)
+            points = np.concatenate([x_new[~ends], last, ahead])
+            evaluated = solver.evaluate(both, points, curvature)
+            k, r = len(going), len(refill)
+            solver.accept(going, x_new[~ends], split(evaluated, 0, k), near)
+            stay, move = split(evaluated, k, k + r), split(evaluated, k + r, k + 2 * r)
+            solver.set_start(refill, solver.x[refill], stay, ahead, move)
+        running = np.concatenate([going, refill])
+    return values, iterations
+
+
+@dataclass(frozen=True)
+class TrialSolution:
+    """:func:`solve_trial`'s answer: (n_frames, n) values of the fit's variables, (n_frames,)
+    iterations, the chains' (first, end) frames and the chains solved again from a warm
+    start because their own start had led elsewhere."""
+
+    values: np.ndarray
+    iterations: np.ndarray
+    chains: tuple[tuple[int, int], ...]
+    restarted: tuple[int, ...]
+
+
+def solve_trial(kin, data: FrameData, default, tolerance, chains=None, seeds=None):
+    """Every frame of a trial (module docstring): a :class:`TrialSolution`. ``chains``: how
+    many (default :data:`CHAINS`); ``seeds``: (n_chains, n) the chains' first starts (default:
+    all ``default``, the model's default pose)."""
+    bounds = chain_bounds(len(data.weights), CHAINS if chains is None else chains)
+    starts = np.tile(default, (len(bounds), 1)) if seeds is None else np.asarray(seeds)
+    values, iterations = solve_chains(kin, data, bounds, starts, tolerance)
+    restarted = []
+    c = 1
+    while c < len(bounds):  # each chain's first frame as a warm start from its predecessor
+        later = bounds[c:]
+        frames = np.array([a for a, _ in later])
+        prev = values[frames - 1]
+        before = values[np.maximum(frames - 2, 0)]
+        warm, _ = solve_frames(kin, prev + (prev - before), *data.rows(frames), tolerance)
+        off = np.abs(warm - values[frames]).max(axis=1) > SAME_MINIMUM
+        if not off.any():
+            break
+        j = int(np.argmax(off))  # the first chain that started elsewhere: again, warm
+        again, it_again = solve_chains(kin, data, [later[j]], warm[j][None], tolerance)
+        a, b = later[j]
+        values[a:b], iterations[a:b] = again[a:b], it_again[a:b]
+        restarted.append(c + j)
+        c += j + 1
+    for j in np.flatnonzero(iterations >= MAX_ITERATIONS):  # not converged: from its predecessor
+        start = values[j - 1] if j > 0 else default
+        values[j], iterations[j] = solve_frame(kin, start, *data.rows(j), tolerance)
+    return TrialSolution(values, iterations, tuple(bounds), tuple(restarted))
