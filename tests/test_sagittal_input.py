@@ -94,6 +94,43 @@ def test_the_rule_keeps_table_a4s_shape_and_bends_nothing_laterally():
     assert max(lateral) < ZERO_TOL_DEG, max(lateral)
 
 
+BALANCE_TOL_M = 1e-3  # issue 21: centres within 1 mm
+LEVEL_TOL_DEG = 0.1  # issue 21: per-level angles within 0.1 deg
+
+
+def balance(m) -> tuple[float, float]:
+    """(C7/T1 joint centre's distance in front of the L5/S1 one in m, T1's sagittal angle in
+    deg) measured from the placements: the joint centres are head_neck's and lumbar5's
+    origins."""
+    x = m.body_placements(m.pose())
+    return float(x["head_neck"][0, 3] - x["lumbar5"][0, 3]), line_deg(x, "thoracic1")
+
+
+@pytest.mark.parametrize("kind", ["profile", "pelvis"])
+def test_the_spine_compensates_back_to_the_straight_models_balance(kind):
+    """A profile's kyphosis, lordosis or pelvis moves C7/T1 and turns T1; the free levels
+    (T1/T2-T3/T4, T12/L1: equal shares in each) bring C7/T1 back over L5/S1 as far in front as
+    in the straight model, and T1 (which carries the head) back to its orientation."""
+    m, ref = model(kind), model("straight")
+    (x, t1), (x_ref, t1_ref) = balance(m), balance(ref)
+    assert abs(x - x_ref) < BALANCE_TOL_M, f"{m.name}: C7/T1 {x * 1e3:.2f} mm vs {x_ref * 1e3:.2f}"
+    assert abs(t1 - t1_ref) < LEVEL_TOL_DEG, f"{m.name}: T1 {t1:.3f} deg vs {t1_ref:.3f}"
+    a, b = measure_spine(ref), measure_spine(m)
+    upper = [b.levels_deg[lv][0] - a.levels_deg[lv][0] for lv in ("T1/T2", "T2/T3", "T3/T4")]
+    assert max(upper) - min(upper) < 1e-6, f"{m.name}: unequal upper thoracic shares {upper}"
+    moved = abs(upper[0]) + abs(b.levels_deg["T12/L1"][0] - a.levels_deg["T12/L1"][0])
+    assert moved > 1.0, f"{m.name}: no compensation ({moved:.3f} deg) to test"
+
+
+@pytest.mark.slow
+def test_the_card_names_the_compensation(tmp_path):
+    from pedspine.models.catalogue import write_model
+
+    folder = write_model(tmp_path, SEX, AGE, spine=PROFILE)
+    card = (folder / f"{folder.name}.card.md").read_text()
+    assert "sagittal compensation (FE, equal share per level): T1/T2-T3/T4" in card, card[-900:]
+
+
 def test_the_girl_keeps_her_size_and_stands():
     from pedspine.statics.standing import relaxed_standing
 

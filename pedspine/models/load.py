@@ -6,6 +6,8 @@ from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
+
 from ..data import shipped_models
 from ..exceptions import SpineInputError
 from ..model import Model
@@ -15,6 +17,7 @@ from .recipe import Recipe, recipe_for, with_offsets
 from .recipe import check_offsets as recipe_offsets
 from .reconstruction import Reconstruction, centres_in_l5_frame_m, reconstruction_offsets_deg
 from .sagittal import Sagittal, pelvis_deg, sagittal_offsets_deg
+from .sagittal_balance import compensation_text, sagittal_compensation_deg
 from .scoliosis import (
     Curve,
     compensation_regions,
@@ -29,12 +32,25 @@ def subject_model_name(sex: str, age_years: float, height_m: float, mass_kg: flo
     return f"{model_name(sex, age_years)}_{height_m:.3f}m_{mass_kg:.1f}kg"
 
 
-def with_sagittal(recipe: Recipe, sagittal: Sagittal) -> Recipe:
+def with_sagittal(
+    recipe: Recipe, sagittal: Sagittal, offsets_m: Mapping[str, np.ndarray] | None = None
+) -> Recipe:
     """``recipe`` with a sagittal profile (:mod:`pedspine.models.sagittal`): the kyphosis and
-    lordosis differences shared per level, the pelvis's PT, SS and PI replaced."""
+    lordosis differences shared per level, the pelvis's PT, SS and PI replaced; with
+    ``offsets_m`` (:func:`~pedspine.models.scoliosis.vertebra_offsets_m` of a model of the
+    age) the spine also compensates back to ``recipe``'s sagittal balance
+    (:mod:`pedspine.models.sagittal_balance`)."""
     pt, ss, pi = pelvis_deg(sagittal, recipe.pelvic_tilt_deg, recipe.sacral_slope_deg)
     offsets = sagittal_offsets_deg(sagittal, recipe.segmental_deg)
     why = "sagittal profile " + ", ".join(f"{k} {v:g}" for k, v in sagittal.given().items())
+    if offsets_m is not None:
+        profiled = {lv: a + offsets.get(lv, 0.0) for lv, a in recipe.segmental_deg.items()}
+        compensation = sagittal_compensation_deg(
+            profiled, ss, recipe.segmental_deg, recipe.sacral_slope_deg, offsets_m
+        )
+        for level, value in compensation.items():
+            offsets[level] = offsets.get(level, 0.0) + value
+        why += "; " + compensation_text(compensation)
     out = with_offsets(recipe, offsets, why) if offsets else recipe
     if not offsets:
         out = replace(out, basis=f"{recipe.basis}; {why}")
@@ -109,7 +125,8 @@ def subject_recipe(
     if spec.reconstruction is not None:
         recipe = with_reconstruction(recipe, spec.reconstruction)
     if sagittal is not None:
-        recipe = with_sagittal(recipe, sagittal)
+        straight = vertebra_offsets_m(_straight(recipe.sex, recipe.age_years))
+        recipe = with_sagittal(recipe, sagittal, straight)
     if curves:
         offsets = curve_offsets_deg(
             curves,
