@@ -197,7 +197,6 @@ class ChainSolver:
         self.lam = np.zeros(n_slots)
         self.newton = np.zeros(n_slots, dtype=bool)
         self.allowed = np.zeros(n_slots, dtype=bool)
-        self.done = np.zeros(n_slots, dtype=bool)  # the slot's frame is finished
         self.iterations = np.zeros(n_slots, dtype=int)
 
     def load(self, slots, frames, starts) -> None:
@@ -208,7 +207,6 @@ class ChainSolver:
         self.lam[slots] = 1e-9
         self.newton[slots] = False
         self.allowed[slots] = self.kin.has_curvature
-        self.done[slots] = False
         self.iterations[slots] = 0
 
     def evaluate(self, slots, points, curvature):
@@ -341,12 +339,10 @@ def solve_trial(kin, data: FrameData, default, tolerance, chains=None, seeds=Non
     values, iterations = solve_chains(kin, data, bounds, starts, tolerance)
     restarted = []
     c = 1
-    while c < len(bounds):  # each chain's first frame as a warm start from its predecessor
+    while c < len(bounds):  # each chain's first frame from its predecessor's solution
         later = bounds[c:]
         frames = np.array([a for a, _ in later])
-        prev = values[frames - 1]
-        before = values[np.maximum(frames - 2, 0)]
-        warm, _ = solve_frames(kin, prev + (prev - before), *data.rows(frames), tolerance)
+        warm, _ = solve_frames(kin, values[frames - 1], *data.rows(frames), tolerance)
         off = np.abs(warm - values[frames]).max(axis=1) > SAME_MINIMUM
         if not off.any():
             break
