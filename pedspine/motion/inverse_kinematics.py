@@ -17,7 +17,8 @@ warm start from its predecessor). The tests compare every frame with OpenSim's.
 
 Solved on Pinocchio by a bounded Levenberg-Marquardt on the free coordinates (those at a bound
 that the gradient pushes outward held there): Gauss-Newton steps while a frame is far from its
-minimum, then, once a step is shorter than :data:`NEWTON_RADIUS`, Newton steps (the
+minimum, then, once a step is shorter than
+:data:`~pedspine.motion.frame_solver.NEWTON_RADIUS`, Newton steps (the
 Gauss-Newton Hessian plus the marker residuals' curvature,
 :mod:`pedspine.motion.marker_kinematics`), which converge quadratically where Gauss-Newton's
 converge linearly (the residuals are centimetres, and along the poorly seen coordinates, the
