@@ -22,6 +22,7 @@ from pedspine.motion.frame_solver import (
     FrameData,
     chain_bounds,
     residuals,
+    solve_frame,
     solve_frames,
     solve_trial,
 )
@@ -228,3 +229,19 @@ def test_a_chain_started_elsewhere_is_solved_again_from_its_predecessor(walk_fra
     assert solution.restarted, "no chain was started elsewhere: the test tests nothing"
     worst = np.abs(solution.values - single.values).max()
     assert worst < SAME_CONVERGENCE, f"subject01 walk, bad seeds: vs one chain {worst:.1e}"
+
+
+def test_frames_far_apart_follow_their_predecessors(walk_frames):
+    """Every 24th frame of the walk (0.4 s apart): the chains' far-start rule keeps each frame
+    at the minimum that a start from its predecessor's solution reaches (OpenSim's warm
+    start, solved here frame by frame with solve_frame). Without the rule the extrapolated
+    start of frame 48 leads to a minimum 4 pi away (tried)."""
+    kin, data, default, _ = walk_frames
+    rows = np.arange(0, len(data.weights), 24)
+    sparse = FrameData(*data.rows(rows))
+    chained = solve_trial(kin, sparse, default, 1e-5)
+    x = default
+    for k in range(len(rows)):
+        x, _ = solve_frame(kin, x, *sparse.rows(k), 1e-5)
+        worst = np.abs(chained.values[k] - x).max()
+        assert worst < SAME_CONVERGENCE, f"subject01 walk frame {rows[k]}: {worst:.1e} off"

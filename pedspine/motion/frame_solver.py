@@ -3,8 +3,9 @@ steps far from the minimum, Newton steps near it), run on many frames at once.
 
 A trial's frames are solved in :data:`CHAINS` chains of consecutive frames, side by side: each
 chain's first frame starts from the model's default pose (as OpenSim's first frame), every
-other frame from its predecessor's solution or, where that has the lower cost, from it moved
-on at the chain's last velocity (linear extrapolation over one frame). The chains advance
+other frame from its predecessor's solution moved on at the chain's last velocity (linear
+extrapolation over one frame) or, where that start costs far more than the predecessor's
+minimum (a jump between frames), from whichever of the two costs less. The chains advance
 independently (a chain whose frame has converged takes its next frame while the others still
 iterate), so the work of every iteration is vectorised over the chains. Then each chain's
 first frame (but the trial's) is solved again from its predecessor, the last frame of the
@@ -33,7 +34,10 @@ MAX_ITERATIONS = 200
 #: a frame's step shorter than this (rad or m) starts Newton's method for it
 NEWTON_RADIUS = 0.05
 #: chains of consecutive frames solved side by side
-CHAINS = 12
+CHAINS = 16
+#: a frame's extrapolated start that costs more than this times its predecessor's minimum is
+#: compared with the predecessor's solution as the start (the lower cost is kept)
+FAR_START_COST_RATIO = 4.0
 EXTRAPOLATE = 1.0
 #: a chain's first frame and its warm-started solve agree within this (rad or m): the same
 #: minimum (two solves stopping at a step of 1e-5 agree to about 2e-4; another minimum is
@@ -253,21 +257,17 @@ class ChainSolver:
         self.newton[worse] = False
         self.newton[take] = near[better]
 
-    def set_start(self, slots, points, evaluated, ahead=None, ahead_evaluated=None) -> None:
-        """The state of freshly loaded slots from their start's evaluation; given a second
-        candidate start (``ahead``: the predecessor moved on at the chain's velocity), each
-        slot starts from the one with the lower cost (so a far jump between frames does not
-        carry the frame off its predecessor's minimum)."""
+    def set_start(self, slots, points, evaluated) -> None:
+        """The state of freshly loaded slots from their start's evaluation."""
         cost, g, h, _ = evaluated
-        if ahead is not None:
-            cost_a, g_a, h_a, _ = ahead_evaluated
-            go = cost_a < cost
-            points = np.where(go[:, None], ahead, points)
-            cost, g, h = np.where(go, cost_a, cost), np.where(go[:, None], g_a, g), h.copy()
-            h[go] = h_a[go]
         self.x[slots] = points
         self.cost[slots], self.g[slots], self.h[slots] = cost, g, h
         self.curv[slots] = 0.0
+
+    def prefer(self, slots, points, evaluated) -> None:
+        """Start the slots from ``points`` instead where they cost less than their start."""
+        lower = evaluated[0] < self.cost[slots]
+        self.set_start(slots[lower], points[lower], split_rows(evaluated, lower))
 
 
 def split(evaluated, start: int, stop: int):
@@ -275,10 +275,16 @@ def split(evaluated, start: int, stop: int):
     return tuple(None if a is None else a[start:stop] for a in evaluated)
 
 
+def split_rows(evaluated, rows):
+    """Some rows (index or mask) of :func:`normal_equations`' answer."""
+    return tuple(None if a is None else a[rows] for a in evaluated)
+
+
 def solve_chains(kin, data: FrameData, chains, starts, tolerance):
     """Solve the frames of ``chains`` ((first, end) ranges), each chain's first frame from its
-    row of ``starts``, each later frame from its predecessor or from it moved on at the chain's
-    velocity, whichever has the lower cost:
+    row of ``starts``, each later frame from its predecessor moved on at the chain's velocity
+    or, where that start costs more than :data:`FAR_START_COST_RATIO` times the predecessor's
+    minimum, from whichever of it and the predecessor's solution costs less:
     (values (n_frames, n), iterations (n_frames,)) with the chains' frames filled (NaN and 0
     elsewhere). One evaluation of the markers per iteration for every chain at once."""
     n_frames = len(data.weights)
@@ -291,30 +297,41 @@ def solve_chains(kin, data: FrameData, chains, starts, tolerance):
     solver.load(slots, first, starts)
     solver.set_start(slots, solver.x[slots], solver.evaluate(slots, solver.x[slots], None))
     running = slots
+    pending = np.zeros(len(chains), dtype=bool)  # also to be tried from the predecessor
+    pending_start = np.zeros_like(solver.x)
     while running.size:
-        x_new, ends = solver.step(running)
-        finished, going = running[ends], running[~ends]
+        waiting = running[pending[running]]
+        stepping = running[~pending[running]]
+        x_new, ends = solver.step(stepping)
+        finished, going = stepping[ends], stepping[~ends]
         values[solver.frame[finished]] = x_new[ends]
         iterations[solver.frame[finished]] = solver.iterations[finished]
         refill = finished[solver.frame[finished] + 1 < end[finished]]
         nxt = solver.frame[refill] + 1
         last = values[nxt - 1]
         before = np.where((nxt - 2 >= first[refill])[:, None], values[np.maximum(nxt - 2, 0)], last)
-        solver.load(refill, nxt, last)
-        # one evaluation: the going slots' new points and, for each refilled slot, its
-        # predecessor's solution and that moved on at the chain's velocity
-        both = np.concatenate([going, refill, refill])
+        settled_cost = solver.cost[refill]  # the predecessor's, at its last evaluation
+        solver.load(refill, nxt, last + (last - before))
+        # one evaluation: the going slots' new points, the refilled slots' starts (the
+        # predecessor moved on at the chain's velocity) and the waiting slots' predecessors
+        both = np.concatenate([going, refill, waiting])
         if both.size:
             near = solver.near(going, x_new[~ends])
-            curvature = np.concatenate([near, np.zeros(2 * len(refill), dtype=bool)])
-            ahead = np.clip(last + (last - before), kin.problem.lower, kin.problem.upper)
-            points = np.concatenate([x_new[~ends], last, ahead])
+            curvature = np.concatenate([near, np.zeros(len(refill) + len(waiting), dtype=bool)])
+            points = np.concatenate([x_new[~ends], solver.x[refill], pending_start[waiting]])
             evaluated = solver.evaluate(both, points, curvature)
             k, r = len(going), len(refill)
             solver.accept(going, x_new[~ends], split(evaluated, 0, k), near)
-            stay, move = split(evaluated, k, k + r), split(evaluated, k + r, k + 2 * r)
-            solver.set_start(refill, solver.x[refill], stay, ahead, move)
-        running = np.concatenate([going, refill])
+            started = split(evaluated, k, k + r)
+            solver.set_start(refill, solver.x[refill], started)
+            solver.prefer(waiting, pending_start[waiting], split(evaluated, k + r, len(both)))
+            pending[waiting] = False
+            # a start that costs much more than the predecessor's minimum (a far jump): the
+            # predecessor's solution is tried too, next round
+            far = started[0] > FAR_START_COST_RATIO * settled_cost
+            pending[refill[far]] = True
+            pending_start[refill[far]] = last[far]
+        running = np.concatenate([going, refill, waiting])
     return values, iterations
 
 
