@@ -43,13 +43,13 @@ ADULT_OSIM = REPO / "urdf" / "base" / "adult_male" / "adult_male.osim"
 IK_RANGE_S = (0.6, 1.1)
 SO_RANGE_S = (0.8, 0.95)  # 10 frames at 60 Hz
 N_FRAMES = 10
-#: the IK of the stored motion redone (deg, m): its stop is a step below 1e-5, so another
-#: release's last-bit noise may move a frame by up to about that
-#: the stored motion is pedspine's IK to the IK's convergence: it stops at a step of 1e-5 rad,
-#: where the poorly determined coordinates (subtalar) lie up to 1.7e-4 rad (0.0097 deg) from
-#: the minimum (measured against a 1e-10 solve); Newton's steps near the minimum moved the
-#: stored motion by at most 0.0038 deg (subtalar_angle_r)
-IK_SAME_TOL_DEG = 0.01
+#: the stored motion is pedspine's IK to the IK's convergence: the IK stops at a step of
+#: 1e-5 rad, where the poorly determined coordinates (subtalar) lie up to 1.7e-4 rad
+#: (0.0097 deg) from the minimum (measured against a 1e-10 solve), so two correct solves of it
+#: differ by up to twice that; the solver of 2026-12-25 (Newton's steps, chains) moved the
+#: stored motion by at most 0.0054 deg (subtalar) and 3.8e-7 m (pelvis)
+IK_SAME_TOL_DEG = 0.02
+IK_SAME_TOL_M = 1e-5
 CUTOFF_HZ = 6.0
 #: OpenSim agreement bar (as on Gait2354 and the cyclist, tests/test_static_optimization.py)
 ACTIVATION_TOL = 0.02  # measured 1.1e-2 at 0.814 s, 3e-5 to 1.5e-3 at the other frames
@@ -227,8 +227,13 @@ def test_the_stored_motion_is_pedspines_ik_of_the_walk(tmp_path):
     again = read_storage(write_walk_ik(tmp_path / ADULT_WALK_IK.name))
     stored_ = read_storage(ADULT_WALK_IK)
     assert again.labels == stored_.labels
-    assert np.allclose(again.values, stored_.values, rtol=0, atol=IK_SAME_TOL_DEG), (
-        "adult_male walk IK changed: rerun python tests/test_adult_motion_vs_opensim.py"
+    metres = np.array([label.endswith(("_tx", "_ty", "_tz")) for label in again.labels])
+    bar = np.where(metres, IK_SAME_TOL_M, IK_SAME_TOL_DEG)
+    worst = np.abs(again.values - stored_.values) - bar
+    k = int(np.argmax(worst.max(axis=0)))
+    assert (worst <= 0).all(), (
+        f"adult_male walk IK changed ({again.labels[k]} by {worst[:, k].max() + bar[k]:.3g}): "
+        "rerun python tests/test_adult_motion_vs_opensim.py"
     )
 
 

@@ -161,6 +161,22 @@ def test_newton_hessian_equals_finite_differences_of_the_gradient(gait):
     check_hessian(gait[1], "subject01")
 
 
+def test_curvature_only_where_asked(gait):
+    """A mixed mask (as the solver passes it): the frames asked get the curvature they get
+    alone, the others none; the rest of the normal equations does not change."""
+    _, trial = gait
+    kin = trial.kinematics
+    values = poses(trial, 3, seed=25)
+    inputs = frame_inputs(trial, np.arange(3) % len(trial.time_s))
+    batch = batch_kinematics(kin, values)
+    every = normal_equations(kin, batch, values, *inputs, curvature=np.array([True] * 3))
+    mixed = normal_equations(kin, batch, values, *inputs, curvature=np.array([True, False, True]))
+    for a, b in zip(every[:3], mixed[:3], strict=True):
+        assert np.array_equal(a, b), "cost, g or h changed with the mask"
+    assert np.array_equal(mixed[3][[0, 2]], every[3][[0, 2]]), "subject01: curvature rows 0, 2"
+    assert not mixed[3][1].any() and np.abs(every[3][1]).max() > 0, "subject01: row 1"
+
+
 def test_newton_hessian_through_the_spine_rhythm(adult_trial):
     check_hessian(adult_trial[1], "adult_male, whole rhythm")
 
@@ -200,15 +216,25 @@ def walk_frames(tmp_path_factory):
     return trial.kinematics, data, default, model.independent_coordinates
 
 
+def frame_by_frame(kin, data: FrameData, default) -> np.ndarray:
+    """Every frame solved from its predecessor's solution (the first from ``default``), one
+    after the other with solve_frame: OpenSim's warm start."""
+    out, x = [], default
+    for k in range(len(data.weights)):
+        x, _ = solve_frame(kin, x, *data.rows(k), 1e-5)
+        out.append(x)
+    return np.array(out)
+
+
 def test_chains_reach_the_frame_by_frame_warm_starts(walk_frames):
-    """The frames solved in 12 chains side by side equal one chain (every frame from its
-    predecessor, as OpenSim), to the solver's convergence."""
+    """The walk's 73 frames solved in chains side by side (9 here: at least 8 frames each)
+    equal every frame solved from its predecessor's solution, one after the other (OpenSim's
+    warm start), to the solver's convergence."""
     kin, data, default, _ = walk_frames
     chained = solve_trial(kin, data, default, 1e-5)
-    single = solve_trial(kin, data, default, 1e-5, chains=1)
-    assert len(chained.chains) > 1 and len(single.chains) == 1
-    worst = np.abs(chained.values - single.values).max()
-    assert worst < SAME_CONVERGENCE, f"subject01 walk: chains vs one chain {worst:.1e}"
+    assert len(chained.chains) > 1, chained.chains
+    worst = np.abs(chained.values - frame_by_frame(kin, data, default)).max()
+    assert worst < SAME_CONVERGENCE, f"subject01 walk: chains vs frame by frame {worst:.1e}"
     assert chained.restarted == (), f"chains started elsewhere: {chained.restarted}"
 
 
@@ -234,14 +260,13 @@ def test_a_chain_started_elsewhere_is_solved_again_from_its_predecessor(walk_fra
 def test_frames_far_apart_follow_their_predecessors(walk_frames):
     """Every 24th frame of the walk (0.4 s apart): the chains' far-start rule keeps each frame
     at the minimum that a start from its predecessor's solution reaches (OpenSim's warm
-    start, solved here frame by frame with solve_frame). Without the rule the extrapolated
-    start of frame 48 leads to a minimum 4 pi away (tried)."""
+    start, solved here frame by frame). Without the rule the extrapolated start of frame 48
+    leads to a minimum 4 pi away (tried)."""
     kin, data, default, _ = walk_frames
     rows = np.arange(0, len(data.weights), 24)
     sparse = FrameData(*data.rows(rows))
     chained = solve_trial(kin, sparse, default, 1e-5)
-    x = default
-    for k in range(len(rows)):
-        x, _ = solve_frame(kin, x, *sparse.rows(k), 1e-5)
-        worst = np.abs(chained.values[k] - x).max()
-        assert worst < SAME_CONVERGENCE, f"subject01 walk frame {rows[k]}: {worst:.1e} off"
+    assert chained.far_starts > 0, "no start was far: the rule was not exercised"
+    worst = np.abs(chained.values - frame_by_frame(kin, sparse, default)).max(axis=1)
+    k = int(np.argmax(worst))
+    assert worst[k] < SAME_CONVERGENCE, f"subject01 walk frame {rows[k]}: {worst[k]:.1e} off"

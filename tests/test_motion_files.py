@@ -108,6 +108,38 @@ def test_trc_matches_opensims_reader():
     assert np.allclose(theirs, trc.positions_m[100, k], atol=1e-12)
 
 
+def trc_rows_changed(tmp_path, name: str, change) -> np.ndarray:
+    """Positions (m) of the walk's .trc with its first three data rows changed."""
+    lines = TRC.read_text().splitlines()
+    first = 6  # the first data row (after the header and a blank line)
+    assert lines[first].startswith("1\t"), lines[first][:20]
+    rows = [line.rstrip("\t").split("\t") for line in lines[first : first + 3]]
+    for k, row in enumerate(change(rows)):
+        lines[first + k] = "\t".join(row)
+    path = tmp_path / name
+    path.write_text("\n".join(lines) + "\n")
+    return read_trc(path).positions_m
+
+
+def test_trc_rows_with_missing_and_extra_fields(tmp_path):
+    """The whole-table reading (every row complete) and the row-by-row one give the same
+    numbers where rows differ: frame 1 without its last marker (empty fields, so its trailing
+    fields vanish) and frame 2 with three fields too many (the totals match: read at once,
+    every later row would shift); then frame 3 with an empty field in the middle."""
+    whole = read_trc(TRC).positions_m
+    got = trc_rows_changed(
+        tmp_path, "short_and_long.trc",
+        lambda r: [[*r[0][:-3], "", "", ""], [*r[1], "1", "2", "3"], r[2]],
+    )  # fmt: skip
+    assert np.isnan(got[0, -1]).all() and np.array_equal(got[0, :-1], whole[0, :-1])
+    assert np.array_equal(got[1:], whole[1:]), "the rows after a short and a long one"
+    got = trc_rows_changed(
+        tmp_path, "empty_field.trc", lambda r: [r[0], r[1], [*r[2][:2], "", *r[2][3:]]]
+    )
+    assert np.isnan(got[2, 0, 0]) and np.array_equal(got[2, 0, 1:], whole[2, 0, 1:])
+    assert np.array_equal(np.delete(got, 2, axis=0), np.delete(whole, 2, axis=0))
+
+
 def test_trc_unknown_units(tmp_path):
     bad = tmp_path / "inches.trc"
     bad.write_text(TRC.read_text().replace("\tmm\t", "\tin\t", 1))

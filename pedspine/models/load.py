@@ -124,8 +124,10 @@ def subject_recipe(
     sagittal = spec.sagittal if spec.sagittal and spec.sagittal.given() else None
     if spec.reconstruction is not None:
         recipe = with_reconstruction(recipe, spec.reconstruction)
-    if sagittal is not None:
+    straight = None  # the straight model's spine geometry, read once if needed
+    if sagittal is not None or curves:
         straight = vertebra_offsets_m(_straight(recipe.sex, recipe.age_years))
+    if sagittal is not None:
         recipe = with_sagittal(recipe, sagittal, straight)
     if curves:
         offsets = curve_offsets_deg(
@@ -134,7 +136,7 @@ def subject_recipe(
             recipe.sacral_slope_deg,
             recipe.lateral_bending_deg,
             recipe.axial_rotation_deg,
-            offsets_m=vertebra_offsets_m(_straight(recipe.sex, recipe.age_years)),
+            offsets_m=straight,
         )
         recipe = with_offsets(recipe, offsets, _why(curves, offsets))
     name = model_name(recipe.sex, recipe.age_years)

@@ -13,6 +13,9 @@ T2/T3, T3/T4) and at the thoracolumbar junction (T12/L1), the two shares solved 
 - T1 has its orientation of before the profile, so the head it carries keeps its gaze.
 
 The spine's geometry is the age's shipped straight model's (as the coronal compensation's).
+With scoliotic curves too, the profile and its compensation come first and the curves (with
+their own coronal compensation) are distributed on them; their bending and turning then move
+C7/T1 and T1 sagittally again, which this rule does not undo.
 
 This is pedspine's rule, the sagittal twin of the coronal compensation of a scoliosis
 (:mod:`pedspine.models.scoliosis`), not a literature rule: patients also compensate through
@@ -29,8 +32,10 @@ from collections.abc import Mapping
 import numpy as np
 
 from ..exceptions import SpineInputError
-from .scoliosis import SOLVE_TOL_DEG, vertebra_rotations
+from .scoliosis import vertebra_rotations
 
+#: the balance is met to this (mm and deg: the solver's residual, far below any measure)
+BALANCE_TOL = 1e-9
 UPPER_THORACIC_LEVELS = ("T1/T2", "T2/T3", "T3/T4")
 JUNCTION_LEVELS = ("T12/L1",)
 
@@ -81,11 +86,11 @@ def sagittal_compensation_deg(
     def residual(shares):
         return _balance(_compensated(segmental_deg, shares), sacral_slope_deg, offsets_m) - target
 
-    if np.all(np.abs(residual([0.0, 0.0])) < SOLVE_TOL_DEG):
+    if np.all(np.abs(residual([0.0, 0.0])) < BALANCE_TOL):
         return {}
     shares, _, _, msg = fsolve(residual, np.zeros(2), xtol=1e-13, full_output=True)
     worst = float(np.max(np.abs(residual(shares))))
-    if worst > SOLVE_TOL_DEG:
+    if worst > BALANCE_TOL:
         raise SpineInputError(
             "spine [sagittal]", "the profile", f"a profile the model can compensate ({msg})"
         )
@@ -103,5 +108,6 @@ def compensation_text(offsets: Mapping[str, float]) -> str:
     junction = sum(offsets[lv] for lv in JUNCTION_LEVELS)
     return (
         f"sagittal compensation (FE, equal share per level): T1/T2-T3/T4 {upper:+.3f} deg in "
-        f"all, T12/L1 {junction:+.3f} deg (C7/T1 and T1 as before the profile)"
+        f"all, T12/L1 {junction:+.3f} deg (C7/T1 and T1 as before the profile, before any "
+        "scoliotic curve)"
     )

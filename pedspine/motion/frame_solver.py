@@ -10,9 +10,10 @@ independently (a chain whose frame has converged takes its next frame while the 
 iterate), so the work of every iteration is vectorised over the chains. Then each chain's
 first frame (but the trial's) is solved again from its predecessor, the last frame of the
 chain before, as OpenSim's frame-by-frame warm start would: where that lands elsewhere than
-the chain's start (another minimum), the chain is solved again from there. So every frame is
-the minimum a warm start from its predecessor reaches, as in OpenSim (the tests compare every
-frame with OpenSim's).
+the chain's start (another minimum), the chain is solved again from there. So every frame
+starts from its predecessor's solution (moved on, or as it is after a jump), as OpenSim's
+frames do, and no chain's start from the default pose stands where the predecessor's would
+lead elsewhere (the tests compare every frame with OpenSim's and with frame-by-frame solves).
 """
 
 from __future__ import annotations
@@ -38,10 +39,12 @@ CHAINS = 16
 #: a frame's extrapolated start that costs more than this times its predecessor's minimum is
 #: compared with the predecessor's solution as the start (the lower cost is kept)
 FAR_START_COST_RATIO = 4.0
-EXTRAPOLATE = 1.0
-#: a chain's first frame and its warm-started solve agree within this (rad or m): the same
-#: minimum (two solves stopping at a step of 1e-5 agree to about 2e-4; another minimum is
-#: tenths away)
+#: ... and more than the cost of every marker off by this (m): near-exact markers (a synthetic
+#: trial) make the predecessor's minimum about 0, and a start this close is never far
+FAR_START_FLOOR_M = 1e-3
+#: a chain's first frame and its warm-started solve agree within this (rad or m), or within
+#: 100 times the solve's tolerance if that is more: the same minimum (two solves stopping at a
+#: step of 1e-5 agree to about 2e-4; another minimum is tenths away)
 SAME_MINIMUM = 1e-3
 
 
@@ -60,71 +63,36 @@ class FrameData:
         return self.measured_m[frames], self.weights[frames], self.references[frames]
 
 
-def solve_frames(kin, start, measured, weights, refs, tolerance, max_iterations=MAX_ITERATIONS):
-    """Bounded Levenberg-Marquardt on every frame at once (each frame its own damping, step
-    and stop): (values (F, n), iterations (F,)). A frame takes Gauss-Newton steps until a
-    step is shorter than :data:`NEWTON_RADIUS`, then Newton steps (the Gauss-Newton Hessian
-    plus the residuals' curvature) while they lower its cost; a Newton step that does not
-    ends Newton's method for that frame (Gauss-Newton from there, as :func:`solve_frame`)."""
-    p = kin.problem
-    x = np.clip(start, p.lower, p.upper)
-    n_f = len(x)
-    iterations = np.zeros(n_f, dtype=int)
-    lam = np.full(n_f, 1e-9)
-    active = np.arange(n_f)
-    newton = np.zeros(n_f, dtype=bool)  # this frame's next step is a Newton step
-    allowed = np.full(n_f, kin.has_curvature)  # no Newton step of this frame failed
-    cost, g, h, _ = normal_equations(kin, batch_kinematics(kin, x), x, measured, weights, refs)
-    curv = np.zeros_like(h)
-    for _ in range(max_iterations):
-        if active.size == 0:
-            break
-        xa, ga = x[active], g[active]
-        step = bounded_steps(p, xa, ga, h[active], curv[active], newton[active], lam[active])
-        x_new = np.clip(xa + step, p.lower, p.upper)
-        iterations[active] += 1
-        # a step below the tolerance ends the frame there, without evaluating its end
-        size = np.abs(x_new - xa).max(axis=1)
-        last = size < tolerance
-        x[active[last]] = x_new[last]
-        active, x_new, size = active[~last], x_new[~last], size[~last]
-        if active.size == 0:
-            break
-        near = allowed[active] & (size < NEWTON_RADIUS)  # their next step: Newton's, if taken
-        cost_new, g_new, h_new, s_new = normal_equations(
-            kin, batch_kinematics(kin, x_new), x_new, measured[active], weights[active],
-            refs[active], curvature=near,
-        )  # fmt: skip
-        better = cost_new <= cost[active] * (1.0 + 1e-12)
-        take = active[better]
-        x[take], g[take], h[take], cost[take] = (
-            x_new[better], g_new[better], h_new[better], cost_new[better],
-        )  # fmt: skip
-        if s_new is not None:
-            curv[take] = s_new[better]
-        lam[take] = np.maximum(lam[take] * 0.1, 1e-12)
-        worse = active[~better]
-        lam[worse[~newton[worse]]] *= 10.0  # a Newton step that failed: Gauss-Newton first
-        allowed[worse[newton[worse]]] = False
-        newton[worse] = False
-        newton[take] = near[better]
-        active = active[lam[active] <= 1e10]
-    return x, iterations
+def solve_frames(kin, start, measured, weights, refs, tolerance):
+    """Every frame of F on its own from its row of ``start`` (one-frame chains of
+    :func:`solve_chains`, solved side by side): (values (F, n), iterations (F,))."""
+    data = FrameData(measured, weights, refs)
+    chains = [(f, f + 1) for f in range(len(start))]
+    values, iterations, _ = solve_chains(kin, data, chains, start, tolerance)
+    return values, iterations
 
 
 def bounded_steps(p: MarkerProblem, x, g, h, curv, newton, lam) -> np.ndarray:
-    """(F, n) the damped steps of F frames: ``(H + lam diag(H)) step = -g`` with ``H`` the
-    Gauss-Newton half Hessian ``h``, plus the curvature where ``newton``; coordinates at a
-    bound that the gradient pushes outward are held (step 0)."""
-    n = x.shape[1]
-    eye = np.eye(n)
-    hess = h + newton[:, None, None] * curv
-    diag = np.einsum("fii->fi", hess)
-    hess = hess + (lam[:, None] * (np.abs(diag) + 1e-12))[:, :, None] * eye
+    """(F, n) the damped steps of F frames: ``(H + lam diag(h)) step = -g`` with ``H`` the
+    Gauss-Newton half Hessian ``h``, plus the curvature where ``newton`` (the damping scaled by
+    Gauss-Newton's diagonal, never negative); a Newton step that does not go downhill (the
+    Hessian is not positive definite there) is replaced by the Gauss-Newton step. Coordinates
+    at a bound that the gradient pushes outward are held (step 0)."""
+    eye = np.eye(x.shape[1])
+    damping = (lam[:, None] * (np.einsum("fii->fi", h) + 1e-12))[:, :, None] * eye
     held = ((x <= p.lower) & (g > 0)) | ((x >= p.upper) & (g < 0))
+    step = held_solve(h + newton[:, None, None] * curv + damping, g, held)
+    uphill = newton & (np.einsum("fi,fi->f", g, step) >= 0)
+    if uphill.any():
+        step[uphill] = held_solve(h[uphill] + damping[uphill], g[uphill], held[uphill])
+    return step
+
+
+def held_solve(hess, g, held) -> np.ndarray:
+    """(F, n) the solutions of ``hess step = -g`` with the ``held`` coordinates' steps 0."""
     if held.any():
         free = (~held).astype(float)
-        hess = hess * free[:, :, None] * free[:, None, :] + (held[:, :, None] * eye)
+        hess = hess * free[:, :, None] * free[:, None, :] + held[:, :, None] * np.eye(g.shape[1])
         g = g * free
     return np.linalg.solve(hess, -g[..., None])[..., 0]
 
@@ -231,10 +199,11 @@ class ChainSolver:
         x_new = np.clip(x + step, p.lower, p.upper)
         self.iterations[slots] += 1
         size = np.abs(x_new - x).max(axis=1)
-        ends = (size < self.tolerance) | (self.iterations[slots] >= MAX_ITERATIONS)
-        ends |= self.lam[slots] > 1e10  # no step lowers the cost: the frame stays where it is
-        x_new[self.lam[slots] > 1e10] = x[self.lam[slots] > 1e10]
-        return x_new, ends
+        # no step lowers the cost, or no convergence: the frame stays at its last accepted
+        # point (a frame at the step limit is solved again, solve_trial)
+        stuck = (self.lam[slots] > 1e10) | (self.iterations[slots] >= MAX_ITERATIONS)
+        x_new[stuck] = x[stuck]
+        return x_new, (size < self.tolerance) | stuck
 
     def near(self, slots, x_new) -> np.ndarray:
         """Which slots' next step is Newton's if their new points are taken."""
@@ -270,13 +239,9 @@ class ChainSolver:
         self.set_start(slots[lower], points[lower], split_rows(evaluated, lower))
 
 
-def split(evaluated, start: int, stop: int):
-    """Rows start:stop of :func:`normal_equations`' answer (its curvature may be None)."""
-    return tuple(None if a is None else a[start:stop] for a in evaluated)
-
-
 def split_rows(evaluated, rows):
-    """Some rows (index or mask) of :func:`normal_equations`' answer."""
+    """Some rows (index, mask or slice) of :func:`normal_equations`' answer (its curvature
+    may be None)."""
     return tuple(None if a is None else a[rows] for a in evaluated)
 
 
@@ -285,8 +250,9 @@ def solve_chains(kin, data: FrameData, chains, starts, tolerance):
     row of ``starts``, each later frame from its predecessor moved on at the chain's velocity
     or, where that start costs more than :data:`FAR_START_COST_RATIO` times the predecessor's
     minimum, from whichever of it and the predecessor's solution costs less:
-    (values (n_frames, n), iterations (n_frames,)) with the chains' frames filled (NaN and 0
-    elsewhere). One evaluation of the markers per iteration for every chain at once."""
+    (values (n_frames, n), iterations (n_frames,), how many starts were far) with the chains'
+    frames filled (NaN and 0 elsewhere). One evaluation of the markers per iteration for every
+    chain at once."""
     n_frames = len(data.weights)
     values = np.full((n_frames, kin.n_coordinates), np.nan)
     iterations = np.zeros(n_frames, dtype=int)
@@ -297,6 +263,7 @@ def solve_chains(kin, data: FrameData, chains, starts, tolerance):
     solver.load(slots, first, starts)
     solver.set_start(slots, solver.x[slots], solver.evaluate(slots, solver.x[slots], None))
     running = slots
+    far_starts = 0
     pending = np.zeros(len(chains), dtype=bool)  # also to be tried from the predecessor
     pending_start = np.zeros_like(solver.x)
     while running.size:
@@ -321,18 +288,22 @@ def solve_chains(kin, data: FrameData, chains, starts, tolerance):
             points = np.concatenate([x_new[~ends], solver.x[refill], pending_start[waiting]])
             evaluated = solver.evaluate(both, points, curvature)
             k, r = len(going), len(refill)
-            solver.accept(going, x_new[~ends], split(evaluated, 0, k), near)
-            started = split(evaluated, k, k + r)
+            solver.accept(going, x_new[~ends], split_rows(evaluated, slice(0, k)), near)
+            started = split_rows(evaluated, slice(k, k + r))
             solver.set_start(refill, solver.x[refill], started)
-            solver.prefer(waiting, pending_start[waiting], split(evaluated, k + r, len(both)))
+            solver.prefer(
+                waiting, pending_start[waiting], split_rows(evaluated, slice(k + r, None))
+            )
             pending[waiting] = False
             # a start that costs much more than the predecessor's minimum (a far jump): the
             # predecessor's solution is tried too, next round
-            far = started[0] > FAR_START_COST_RATIO * settled_cost
+            floor = FAR_START_FLOOR_M**2 * data.weights[solver.frame[refill]].sum(axis=1)
+            far = started[0] > FAR_START_COST_RATIO * settled_cost + floor
+            far_starts += int(far.sum())
             pending[refill[far]] = True
             pending_start[refill[far]] = last[far]
         running = np.concatenate([going, refill, waiting])
-    return values, iterations
+    return values, iterations, far_starts
 
 
 @dataclass(frozen=True)
@@ -345,6 +316,7 @@ class TrialSolution:
     iterations: np.ndarray
     chains: tuple[tuple[int, int], ...]
     restarted: tuple[int, ...]
+    far_starts: int = 0  # frames whose extrapolated start was far (the predecessor's tried too)
 
 
 def solve_trial(kin, data: FrameData, default, tolerance, chains=None, seeds=None):
@@ -353,18 +325,19 @@ def solve_trial(kin, data: FrameData, default, tolerance, chains=None, seeds=Non
     all ``default``, the model's default pose)."""
     bounds = chain_bounds(len(data.weights), CHAINS if chains is None else chains)
     starts = np.tile(default, (len(bounds), 1)) if seeds is None else np.asarray(seeds)
-    values, iterations = solve_chains(kin, data, bounds, starts, tolerance)
+    values, iterations, far_starts = solve_chains(kin, data, bounds, starts, tolerance)
     restarted = []
     c = 1
     while c < len(bounds):  # each chain's first frame from its predecessor's solution
         later = bounds[c:]
         frames = np.array([a for a, _ in later])
         warm, _ = solve_frames(kin, values[frames - 1], *data.rows(frames), tolerance)
-        off = np.abs(warm - values[frames]).max(axis=1) > SAME_MINIMUM
+        off = np.abs(warm - values[frames]).max(axis=1) > max(SAME_MINIMUM, 100 * tolerance)
         if not off.any():
             break
         j = int(np.argmax(off))  # the first chain that started elsewhere: again, warm
-        again, it_again = solve_chains(kin, data, [later[j]], warm[j][None], tolerance)
+        again, it_again, far = solve_chains(kin, data, [later[j]], warm[j][None], tolerance)
+        far_starts += far
         a, b = later[j]
         values[a:b], iterations[a:b] = again[a:b], it_again[a:b]
         restarted.append(c + j)
@@ -372,4 +345,4 @@ def solve_trial(kin, data: FrameData, default, tolerance, chains=None, seeds=Non
     for j in np.flatnonzero(iterations >= MAX_ITERATIONS):  # not converged: from its predecessor
         start = values[j - 1] if j > 0 else default
         values[j], iterations[j] = solve_frame(kin, start, *data.rows(j), tolerance)
-    return TrialSolution(values, iterations, tuple(bounds), tuple(restarted))
+    return TrialSolution(values, iterations, tuple(bounds), tuple(restarted), far_starts)

@@ -9,11 +9,11 @@ nearest the start time to the one nearest the end time (OpenSim's
 ``getNearestRowIndexForTime``). Joint limits: as OpenSim's assembler, a coordinate's range
 bounds it when the coordinate is *clamped*; ``limits="all"`` bounds every coordinate.
 
-Warm starts: as OpenSim's, every frame is the minimum reached from its predecessor's solution
-(the first frame's from the model's default pose); the frames are solved in chains of
-consecutive frames side by side, the work vectorised over the chains
-(:mod:`pedspine.motion.frame_solver`, which also checks each chain's first frame against a
-warm start from its predecessor). The tests compare every frame with OpenSim's.
+Warm starts: as OpenSim's, every frame starts from its predecessor's solution (moved on at
+its velocity, or as it is after a jump; the first frame from the model's default pose); the
+frames are solved in chains of consecutive frames side by side, the work vectorised over the
+chains (:mod:`pedspine.motion.frame_solver`, which also checks each chain's first frame
+against a warm start from its predecessor). The tests compare every frame with OpenSim's.
 
 Solved on Pinocchio by a bounded Levenberg-Marquardt on the free coordinates (those at a bound
 that the gradient pushes outward held there): Gauss-Newton steps while a frame is far from its

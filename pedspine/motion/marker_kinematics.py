@@ -101,6 +101,8 @@ class MarkerKinematics:
         first = [int(np.flatnonzero(joints == j)[0]) for j in self.joints]
         # (n_joints, n_extended): the columns that move each read joint (its markers' bodies)
         self.joint_moves = layout.moves_body[bodies[first]].astype(float)
+        # every marker of a joint is moved by the same columns (its body hangs from the joint)
+        assert np.array_equal(self.joint_moves[self.joint_of_marker], layout.moves_body[bodies])
         fold = layout.column_to_coordinate  # (n_extended, n_coordinates)
         if problem.expand is not None:  # the Jacobian's columns: the fit's variables
             fold = fold @ problem.expand

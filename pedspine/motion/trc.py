@@ -123,10 +123,9 @@ def _table(lines: list[str], path: Path, n: int) -> tuple[np.ndarray, np.ndarray
     frame number, a time and 3 n numbers (the common case; a trailing tab is not a field),
     else row by row (empty fields, missing trailing fields and words are NaN)."""
     data = [line.rstrip() for line in lines[5:] if line.strip()]  # trailing tabs: none
-    fields = "\t".join(data).split("\t")
-    if data and len(fields) == len(data) * (2 + 3 * n):
+    if data and all(line.count("\t") == 1 + 3 * n for line in data):
         try:
-            table = np.array(fields, dtype=float).reshape(len(data), 2 + 3 * n)
+            table = np.array("\t".join(data).split("\t"), dtype=float).reshape(len(data), -1)
         except ValueError:  # an empty field or a word: row by row
             pass
         else:
