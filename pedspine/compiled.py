@@ -53,6 +53,19 @@ def kernel(function: F) -> F:
         return njit(nogil=True, error_model="numpy")(function)
 
 
+def allocation_free_kernel(function: F) -> F:
+    """:func:`kernel` compiled without numba's reference counting (its ``_nrt=False``): for
+    kernels that allocate nothing (their callers pass every work array in). Numba counts
+    references to every array a compiled function passes to another or reads out of a tuple,
+    with an atomic increment and decrement each time; in loops over small helpers those cost
+    more than the arithmetic. Without them an allocation inside is a compile-time error."""
+    options = {"nogil": True, "error_model": "numpy", "_nrt": False}
+    try:
+        return njit(cache=True, **options)(function)
+    except RuntimeError:  # as :func:`kernel`
+        return njit(**options)(function)
+
+
 PACKAGE = Path(__file__).resolve().parent
 #: the sources the cached kernels are compiled from, relative to the package
 KERNEL_SOURCES = ("compiled.py", "muscles/wrapping/*.py")

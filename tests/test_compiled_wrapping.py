@@ -186,3 +186,37 @@ def test_stale_kernels_are_cleared(tmp_path):
     assert not clear_stale_kernels(tmp_path) and cached.exists()  # sources unchanged: kept
     source.write_text("x = 2\n")
     assert clear_stale_kernels(tmp_path) and not cached.exists()  # a source changed
+
+
+def test_tangency_test_skips_arc_cosines_only_where_the_cosines_decide():
+    """The cylinder refinement's tangency test (cylinder._off_tangent) answers as
+    ``|acos a - acos b| > tolerance`` does, compiled and as Python, at cosine pairs spread
+    over [-1, 1], pairs within a few margins of the tolerance, NaN and |cosine| > 1."""
+    import math
+
+    from numba import njit
+
+    from pedspine.muscles.wrapping import cylinder
+
+    tol = cylinder.TANGENCY_TOLERANCE_RAD
+    rng = np.random.default_rng(11)
+    a = rng.uniform(-1.0, 1.0, 4000)
+    near = a + rng.choice([-1.0, 1.0], a.size) * (
+        tol + rng.uniform(-5.0, 5.0, a.size) * cylinder.COSINE_MARGIN
+    )
+    b = np.r_[rng.uniform(-1.0, 1.0, 4000), near]
+    a = np.r_[a, a]
+    a = np.r_[a, [math.nan, 0.5, 1.0 + 1e-15, -1.0 - 1e-15, 1.0, -1.0]]
+    b = np.r_[b, [0.5, math.nan, 0.5, 0.9, 1.0 - 2 * tol, -1.0 + tol]]
+
+    def arc_cosine(x):
+        return math.acos(x) if -1.0 <= x <= 1.0 else math.nan
+
+    compiled = njit(cylinder._off_tangent)
+    skipped = 0
+    for x, y in zip(a.tolist(), b.tolist(), strict=True):
+        expected = abs(arc_cosine(x) - arc_cosine(y)) > tol
+        skipped += abs(x - y) > tol + cylinder.COSINE_MARGIN
+        assert cylinder._off_tangent(x, y) == expected, (x, y)
+        assert compiled(x, y) == expected, (x, y)
+    assert skipped > 1000, f"only {skipped} pairs decided by their cosines"

@@ -29,7 +29,13 @@ import numpy as np
 from ..frame import Frame
 from ..model import Model
 from ..spatial import wrenches
-from .wrapping.batched import compiles, kernel_arguments, scatter_paths_kernel, wrap_tables
+from .wrapping.batched import (
+    compiles,
+    kernel_arguments,
+    kernel_buffers,
+    scatter_paths_kernel,
+    wrap_tables,
+)
 from .wrapping.muscle import muscle_wraps
 from .wrapping.path import WrappedPath, point_forces_per_tension, wrapped_path
 from .wrapping.segment import PathWrap, surface_placement
@@ -148,7 +154,7 @@ class CompiledWraps:
         place; the conventions of :meth:`~.geometry.MuscleGeometry.at`) at the frame."""
         scatter_paths_kernel(
             points_m, active, body_of, frame.body_rotations, frame.body_origins,
-            *self._arguments, lengths, c, w,
+            *self._arguments, lengths, c, w, kernel_buffers(self.tables, len(w)),
         )  # fmt: skip
 
 

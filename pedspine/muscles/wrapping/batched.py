@@ -25,14 +25,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...compiled import jitable, kernel
+from ...compiled import allocation_free_kernel, jitable
 from .cylinder import cylinder_solution
-from .ellipsoid import METHODS, ellipsoid_kernel
+from .ellipsoid import METHODS, ellipsoid_buffers, ellipsoid_solution
 from .path import COINCIDENT_M, LENGTH_CHANGE_M, MAX_PASSES, check_ranges
 from .segment import PathWrap, placement_in_ground, to_ground, to_surface
 from .surface import STATUS_CODES
 from .triples import NAN3, distance
-from .vectors import numpy_sum
+from .vectors import pairwise_sum, sum_stack
 
 #: the surface kinds this module wraps over (the others take the Python path)
 COMPILED_KINDS = ("cylinder", "ellipsoid")
@@ -122,11 +122,41 @@ def kernel_arguments(tables: WrapTables) -> tuple:
     return (t.points, t.wraps, t.nodes, *surfaces, t.body, t.rotation, t.translation_m)
 
 
-@kernel
+def kernel_buffers(tables: WrapTables, n_pair_rows: int) -> tuple:
+    """The work and output arrays of one call of :func:`scatter_paths_kernel` (which allocates
+    nothing): (outputs, path, memo, wrap rows, the ellipsoid's buffers, negated); the path's
+    and the memo's sized for the tables' largest muscle (see :func:`_paths`)."""
+    n_muscles, n_nodes = len(tables.muscles), int(tables.nodes[-1])
+    n_wraps = int(np.max(tables.wraps[:, 1] - tables.wraps[:, 0]))
+    cap = int(np.max(tables.points[:, 1] - tables.points[:, 0])) + 2 * n_wraps
+    memo = MAX_PASSES * n_wraps * cap
+    i64 = np.int64
+    outputs = (
+        np.zeros(n_muscles), np.zeros(n_muscles, i64), np.full(n_nodes, -1, i64),
+        np.full(n_nodes, -1, i64), np.full(n_nodes, -1, i64), np.zeros((n_nodes, 3)),
+        np.zeros((n_nodes, 3)),
+    )  # fmt: skip
+    path = (
+        np.empty((cap, 2), i64), np.zeros(1, i64), np.zeros((n_wraps, 2, 3)), np.zeros(n_wraps),
+        np.zeros((n_wraps, 2), np.bool_), np.zeros((n_wraps, 2, 3)), np.empty(cap),
+        np.empty((cap, 3)), np.empty(n_wraps, i64), np.empty(n_wraps, i64),
+    )  # fmt: skip
+    memo_arrays = (
+        np.empty((memo, 7)),
+        np.empty((memo, 7)),
+        np.empty((memo, 2), i64),
+        np.zeros(1, i64),
+    )
+    wrap_rows = (np.empty((n_wraps, 15)), np.empty((n_wraps, 8), i64))
+    negated = np.zeros(n_pair_rows, np.bool_)
+    return outputs, path, memo_arrays, wrap_rows, ellipsoid_buffers(), sum_stack(), negated
+
+
+@allocation_free_kernel
 def scatter_paths_kernel(
     points, active, body_of, body_rot, body_origin, m_points, m_wraps, m_nodes, kind, dims,
     quadrant, method, wrap_range, surface_active, surface, body, rotation, translation,
-    muscles, pair_rows, lengths, c, w,
+    muscles, pair_rows, lengths, c, w, buffers,
 ):  # fmt: skip
     """Every compiled muscle's path at the frame (its path points in ground ``points``,
     ``active``, ``body_of``: the geometry's flat arrays; the frame's body placements; then
@@ -134,11 +164,16 @@ def scatter_paths_kernel(
     (``lengths[muscles[i]]``), its point terms ``c`` (``-force`` at each path point, -0.0 at
     its other points) and its pair spatial forces ``w`` (its own rows, ``pair_rows[i, body]``:
     ``-[f, p x f]`` summed over its nodes in path order, 0 where no node is), as the
-    muscle-by-muscle path writes them."""
-    own, count, node_point, _, node_body, positions, forces = _paths(
+    muscle-by-muscle path writes them. ``buffers``: :func:`kernel_buffers` (new for each
+    call: the kernel allocates nothing, so it runs without numba's reference counting, whose
+    atomic counts cost more than the arithmetic here)."""
+    _paths(
         points, active, body_of, body_rot, body_origin, m_points, m_wraps, m_nodes, kind, dims,
         quadrant, method, wrap_range, surface_active, surface, body, rotation, translation,
+        buffers,
     )  # fmt: skip
+    own, count, node_point, _, node_body, positions, forces = buffers[0]
+    negated = buffers[6]
     for m in range(muscles.shape[0]):
         lengths[muscles[m]] = own[m]
         for k in range(m_points[m, 0], m_points[m, 1]):
@@ -160,243 +195,240 @@ def scatter_paths_kernel(
             w[r, 3] += p1 * f2 - p2 * f1
             w[r, 4] += p2 * f0 - p0 * f2
             w[r, 5] += p0 * f1 - p1 * f0
-        for r in pair_rows[m]:  # each body's sum negated once (the reference's -sum)
-            touched = False
-            for k in nodes:
-                touched = touched or pair_rows[m, node_body[k]] == r
-            if r >= 0 and touched:
+        for k in nodes:  # each body's sum negated once (the reference's -sum)
+            r = pair_rows[m, node_body[k]]
+            if not negated[r]:
+                negated[r] = True
                 for j in range(6):
                     w[r, j] = -w[r, j]
+        for k in nodes:
+            negated[pair_rows[m, node_body[k]]] = False
 
 
 @jitable
 def _paths(
     points, active, body_of, body_rot, body_origin, m_points, m_wraps, m_nodes, kind, dims,
     quadrant, method, wrap_range, surface_active, surface, body, rotation, translation,
+    buffers,
 ):  # fmt: skip
+    """Every muscle's path into ``buffers[0]`` (:func:`kernel_buffers`): (lengths, node
+    counts, and per node its path point, wrap row and body (-1: none), position and point
+    force per newton of tension, each muscle's nodes from ``m_nodes[m]``)."""
+    outputs, path, memo, (wrap_f, wrap_i), surface_buffers, stack, _ = buffers
+    lengths, count = outputs[0], outputs[1]
+    seg_len, at = path[6], path[7]
     n_muscles = m_points.shape[0]
-    n_nodes = m_nodes[n_muscles]
-    lengths = np.zeros(n_muscles)
-    count = np.zeros(n_muscles, dtype=np.int64)
-    node_point = np.full(n_nodes, -1, dtype=np.int64)
-    node_wrap = np.full(n_nodes, -1, dtype=np.int64)
-    node_body = np.full(n_nodes, -1, dtype=np.int64)
-    positions = np.zeros((n_nodes, 3))
-    forces = np.zeros((n_nodes, 3))
-    scratch = _scratch(m_points, m_wraps)
     for m in range(n_muscles):
         p0, p1 = m_points[m, 0], m_points[m, 1]
         w0, w1 = m_wraps[m, 0], m_wraps[m, 1]
-        work = _new_work(points[p0:p1], active[p0:p1], w1 - w0, scratch)
-        rot, origin = work[18], work[19]
         for j in range(w1 - w0):
-            b = body[w0 + j]
+            g = w0 + j
             r, o = placement_in_ground(
-                body_rot[b], body_origin[b], rotation[w0 + j], translation[w0 + j]
-            )
-            for i in range(3):
-                origin[j, i] = o[i]
-                for k in range(3):
-                    rot[j, i, k] = r[i][k]
-        own = slice(w0, w1)
-        shape = (kind[own], dims[own], quadrant[own], method[own], rot, origin)
-        outputs = (node_point, node_wrap, node_body, positions, forces)
+                _matrix(body_rot, body[g]), _vector(body_origin, body[g]), _matrix(rotation, g),
+                _vector(translation, g),
+            )  # fmt: skip
+            _set_wrap(wrap_f, wrap_i, j, dims[g], r, o, kind[g], quadrant[g], method[g])
+            wrap_i[j, 4], wrap_i[j, 5] = wrap_range[g, 0], wrap_range[g, 1]
+            wrap_i[j, 6], wrap_i[j, 7] = surface_active[g], surface[g]
         if w1 - w0 == 1:
             lengths[m], count[m] = _single_wrap(
-                points[p0:p1], active[p0:p1], body_of[p0:p1], p0, w0, shape, wrap_range[w0],
-                surface_active[w0], body[w0], surface, m_nodes[m], *outputs, work[14], work[15],
+                points[p0:p1], active[p0:p1], body_of[p0:p1], p0, w0, wrap_f, wrap_i, body[w0],
+                surface, m_nodes[m], outputs, seg_len, at, surface_buffers, stack,
             )  # fmt: skip
             continue
-        _apply(work, shape, wrap_range[own], surface_active[own], surface[own])
+        _apply(points[p0:p1], active[p0:p1], w1 - w0, path, memo, wrap_f, wrap_i,
+               surface_buffers, stack)  # fmt: skip
         lengths[m] = _write(
-            work, surface[own], surface, body_of[p0:p1], body[own], p0, w0, m_nodes[m], *outputs
-        )
-        count[m] = work[1][0]
-    return lengths, count, node_point, node_wrap, node_body, positions, forces
+            points[p0:p1], path, wrap_i, surface, body_of[p0:p1], body[w0:w1], p0, w0,
+            m_nodes[m], outputs, stack,
+        )  # fmt: skip
+        count[m] = path[1][0]
 
 
 @jitable
-def _scratch(m_points, m_wraps):
-    """Work arrays for the largest muscle, allocated once per call (:func:`_new_work`)."""
-    n_points = np.max(m_points[:, 1] - m_points[:, 0])
-    n_wraps = np.max(m_wraps[:, 1] - m_wraps[:, 0])
-    cap = n_points + 2 * n_wraps
-    memo = MAX_PASSES * n_wraps * cap
+def _matrix(a, k):
+    """``a[k]`` of a (n, 3, 3) array as rows of tuples (element reads: no array views)."""
     return (
-        np.zeros(1, dtype=np.int64), np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.int64),
-        np.zeros((n_wraps, 2, 3)), np.zeros(n_wraps), np.zeros((n_wraps, 2), dtype=np.bool_),
-        np.zeros((n_wraps, 2, 3)), np.zeros(1, dtype=np.int64), np.empty((memo, 7)),
-        np.empty(memo, dtype=np.int64), np.empty((memo, 7)), np.empty(memo, dtype=np.bool_),
-        np.empty(cap), np.empty((cap, 3)), np.empty(n_wraps, dtype=np.int64),
-        np.empty(n_wraps, dtype=np.int64), np.empty((n_wraps, 3, 3)), np.empty((n_wraps, 3)),
-    )  # fmt: skip
+        (a[k, 0, 0], a[k, 0, 1], a[k, 0, 2]),
+        (a[k, 1, 0], a[k, 1, 1], a[k, 1, 2]),
+        (a[k, 2, 0], a[k, 2, 1], a[k, 2, 2]),
+    )
 
 
 @jitable
-def _new_work(points, active, n_wraps, scratch):
-    """The path being wrapped, on views of ``scratch``: (0 points, 1 [node count], 2 node
-    wraps, 3 node indices, 4 tangent points (n_wraps, 2, 3), 5 arc lengths, 6 has reported,
-    7 reported (n_wraps, 2, 3), 8 active, 9 [memo count], 10 memo keys, 11 statuses, 12 values,
-    13 converged, 14 segment lengths, 15 reported positions, 16 pass order, 17 pass results,
-    18 surface rotations and 19 origins in ground). A node is (-1, path point) or (wrap, 0 | 1),
-    as :class:`~.path._Work`'s; a wrap's tangent points are read only once it is in the path;
-    the memo keeps the wraps already computed at this pose (later passes try the same
-    segments)."""
-    cap = points.shape[0] + 2 * n_wraps
-    count, node_w, node_i = scratch[0], scratch[1][:cap], scratch[2][:cap]
+def _vector(a, k):
+    """``a[k]`` of a (n, 3) array as a tuple."""
+    return (a[k, 0], a[k, 1], a[k, 2])
+
+
+@jitable
+def _set_wrap(wrap_f, wrap_i, j, dims, rot, origin, kind, quadrant, method):
+    """Row ``j`` of the muscle's wrap rows: floats (dimensions, rotation in ground row by row,
+    origin in ground) and integers (kind, quadrant axis and sign, method; the caller adds the
+    range, whether active and the surface id)."""
+    for k in range(3):
+        wrap_f[j, k] = dims[k]
+        wrap_f[j, 12 + k] = origin[k]
+        for i in range(3):
+            wrap_f[j, 3 + 3 * k + i] = rot[k][i]
+    wrap_i[j, 0], wrap_i[j, 1], wrap_i[j, 2], wrap_i[j, 3] = kind, quadrant[0], quadrant[1], method
+
+
+@jitable
+def _start_path(active, n_wraps, nodes, count, has_reported, memo_count):
+    """The path before wrapping: its active points; no tangent point reported, nothing
+    memoised."""
     n = 0
-    for i in range(points.shape[0]):
+    for i in range(active.shape[0]):
         if active[i]:
-            node_w[n], node_i[n] = -1, i
+            nodes[n, 0], nodes[n, 1] = -1, i
             n += 1
     count[0] = n
-    has_reported = scratch[5][:n_wraps]
-    has_reported[:] = False
-    memo_count = scratch[7]
+    for w in range(n_wraps):
+        has_reported[w, 0] = has_reported[w, 1] = False
     memo_count[0] = 0
-    memo = MAX_PASSES * n_wraps * cap
-    return (
-        points, count, node_w, node_i, scratch[3][:n_wraps], scratch[4][:n_wraps],
-        has_reported, scratch[6][:n_wraps], active, memo_count, scratch[8][:memo],
-        scratch[9][:memo], scratch[10][:memo], scratch[11][:memo], scratch[12][:cap],
-        scratch[13][:cap], scratch[14][:n_wraps], scratch[15][:n_wraps], scratch[16][:n_wraps],
-        scratch[17][:n_wraps],
-    )  # fmt: skip
 
 
 @jitable
-def _position(work, w, i):
+def _position(points, tangents, w, i):
+    """Where node (w, i) is (a tangent point: where its wrap last put it)."""
     if w < 0:
-        p = work[0][i]
-        return (p[0], p[1], p[2])
-    r = work[4][w, i]
-    return (r[0], r[1], r[2])
+        return (points[i, 0], points[i, 1], points[i, 2])
+    return (tangents[w, i, 0], tangents[w, i, 1], tangents[w, i, 2])
 
 
 @jitable
-def _reported(work, w, i):
+def _reported(points, tangents, has_reported, reported, w, i):
     """Where OpenSim's length takes the node to be (a tangent point: where it was the first
     time it was asked for at this pose)."""
     if w < 0:
-        return _position(work, w, i)
-    if not work[6][w, i]:
-        p = _position(work, w, i)
-        work[7][w, i, 0], work[7][w, i, 1], work[7][w, i, 2] = p[0], p[1], p[2]
-        work[6][w, i] = True
-    r = work[7][w, i]
-    return (r[0], r[1], r[2])
+        return (points[i, 0], points[i, 1], points[i, 2])
+    if not has_reported[w, i]:
+        for k in range(3):
+            reported[w, i, k] = tangents[w, i, k]
+        has_reported[w, i] = True
+    return (reported[w, i, 0], reported[w, i, 1], reported[w, i, 2])
 
 
 @jitable
-def _remove(work, w):
-    n, node_w, node_i = work[1][0], work[2], work[3]
+def _remove(nodes, count, w):
+    n = count[0]
     for j in range(n):
-        if node_w[j] == w and node_i[j] == 0:
+        if nodes[j, 0] == w and nodes[j, 1] == 0:
             for k in range(j, n - 2):
-                node_w[k], node_i[k] = node_w[k + 2], node_i[k + 2]
-            work[1][0] = n - 2
+                nodes[k, 0], nodes[k, 1] = nodes[k + 2, 0], nodes[k + 2, 1]
+            count[0] = n - 2
             return
 
 
 @jitable
-def _insert(work, at, w):
-    n, node_w, node_i = work[1][0], work[2], work[3]
+def _insert(nodes, count, at, w):
+    n = count[0]
     for k in range(n - 1, at - 1, -1):
-        node_w[k + 2], node_i[k + 2] = node_w[k], node_i[k]
-    node_w[at], node_i[at] = w, 0
-    node_w[at + 1], node_i[at + 1] = w, 1
-    work[1][0] = n + 2
+        nodes[k + 2, 0], nodes[k + 2, 1] = nodes[k, 0], nodes[k, 1]
+    nodes[at, 0], nodes[at, 1] = w, 0
+    nodes[at + 1, 0], nodes[at + 1, 1] = w, 1
+    count[0] = n + 2
 
 
 @jitable
-def _same_surface(node_w, a, b, surface):
-    return node_w[a] >= 0 and node_w[b] >= 0 and surface[node_w[a]] == surface[node_w[b]]
+def _same_surface(nodes, a, b, wrap_i):
+    wa, wb = nodes[a, 0], nodes[b, 0]
+    return wa >= 0 and wb >= 0 and wrap_i[wa, 7] == wrap_i[wb, 7]
 
 
 @jitable
-def _span(work, wrap_range):
-    """(first, last) node positions of the first and last active path points in the range;
-    (-1, -1) when it has none."""
-    first, last = _first_last_active(work[8], wrap_range)
+def _span(active, nodes, count, lo, hi):
+    """(first, last) node positions of the first and last active path points in the range
+    (OpenSim's 1-based ``lo``, ``hi``); (-1, -1) when it has none."""
+    first, last = _first_last_active(active, lo, hi)
     if first < 0 or last < 0:
         return -1, -1
-    n, node_w, node_i = work[1][0], work[2], work[3]
     a = b = -1
-    for k in range(n):
-        if node_w[k] == -1 and node_i[k] == first and a < 0:
+    for k in range(count[0]):
+        if nodes[k, 0] == -1 and nodes[k, 1] == first and a < 0:
             a = k
-        if node_w[k] == -1 and node_i[k] == last and b < 0:
+        if nodes[k, 0] == -1 and nodes[k, 1] == last and b < 0:
             b = k
     return a, b
 
 
 @jitable
-def _wrap(w, shape, pa, pb, single):
-    """Wrap ``w`` over the ground segment pa -> pb: (status, r1, r2 in ground, arc length,
-    converged) (:func:`~.segment.wrap_segment`); ``shape``: the muscle's wraps' (kind,
-    dimensions, quadrant, method, rotation and origin in ground)."""
-    kind, dims, quadrant, method, rot, origin = shape
-    q1 = to_surface(rot[w], origin[w], pa)
-    q2 = to_surface(rot[w], origin[w], pb)
-    if kind[w] == 0:
+def _wrap(wrap_f, wrap_i, w, pa, pb, single, surface_buffers):
+    """Wrap ``w`` (the muscle's wrap rows, :func:`_set_wrap`) over the ground segment pa ->
+    pb: (status, r1, r2 in ground, arc length, converged) (:func:`~.segment.wrap_segment`);
+    ``surface_buffers``: the ellipsoid's work arrays (:func:`~.ellipsoid.ellipsoid_buffers`)."""
+    rot = (
+        (wrap_f[w, 3], wrap_f[w, 4], wrap_f[w, 5]),
+        (wrap_f[w, 6], wrap_f[w, 7], wrap_f[w, 8]),
+        (wrap_f[w, 9], wrap_f[w, 10], wrap_f[w, 11]),
+    )
+    origin = (wrap_f[w, 12], wrap_f[w, 13], wrap_f[w, 14])
+    q1 = to_surface(rot, origin, pa)
+    q2 = to_surface(rot, origin, pb)
+    if wrap_i[w, 0] == 0:
         status, r1, r2, arc, converged, _, _, _, _ = cylinder_solution(
-            q1, q2, dims[w, 0], dims[w, 1], quadrant[w, 0], quadrant[w, 1], not single
+            q1, q2, wrap_f[w, 0], wrap_f[w, 1], wrap_i[w, 1], wrap_i[w, 2], not single
         )
     else:
-        abc = (dims[w, 0], dims[w, 1], dims[w, 2])
-        status, r1, r2, arc, _, converged = ellipsoid_kernel(
-            q1, q2, abc, quadrant[w, 0], quadrant[w, 1], method[w], False
+        abc = (wrap_f[w, 0], wrap_f[w, 1], wrap_f[w, 2])
+        status, r1, r2, arc, converged = ellipsoid_solution(
+            q1, q2, abc, wrap_i[w, 1], wrap_i[w, 2], wrap_i[w, 3], surface_buffers
         )
     if status < _WRAPPED:
         return status, NAN3, NAN3, 0.0, converged
-    g1, g2 = to_ground(rot[w], origin[w], r1), to_ground(rot[w], origin[w], r2)
+    g1, g2 = to_ground(rot, origin, r1), to_ground(rot, origin, r2)
     return status, g1, g2, arc, converged
 
 
 @jitable
-def _wrap_once(work, w, shape, pa, pb, single):
-    """:func:`_wrap`, computed once per pose for each (wrap, bitwise-equal ends), as
-    :meth:`~.path._Work.wrap`."""
-    n_memo, keys, statuses, values, converged = work[9], work[10], work[11], work[12], work[13]
-    for k in range(n_memo[0]):
-        key = keys[k]
+def _wrap_once(keys, values, flags, memo_count, wrap_f, wrap_i, w, pa, pb, surface_buffers):
+    """:func:`_wrap` of a muscle with several wraps, computed once per pose for each (wrap,
+    bitwise-equal ends), as :meth:`~.path._Work.wrap`."""
+    for k in range(memo_count[0]):
         if (
-            key[0] == w and key[1] == pa[0] and key[2] == pa[1] and key[3] == pa[2]
-            and key[4] == pb[0] and key[5] == pb[1] and key[6] == pb[2]
+            keys[k, 0] == w and keys[k, 1] == pa[0] and keys[k, 2] == pa[1]
+            and keys[k, 3] == pa[2] and keys[k, 4] == pb[0] and keys[k, 5] == pb[1]
+            and keys[k, 6] == pb[2]
         ):  # fmt: skip
-            v = values[k]
-            return statuses[k], (v[0], v[1], v[2]), (v[3], v[4], v[5]), v[6], converged[k]
-    status, r1, r2, arc, ok = _wrap(w, shape, pa, pb, single)
-    k = n_memo[0]
+            r1 = (values[k, 0], values[k, 1], values[k, 2])
+            r2 = (values[k, 3], values[k, 4], values[k, 5])
+            return flags[k, 0], r1, r2, values[k, 6], flags[k, 1] != 0
+    status, r1, r2, arc, ok = _wrap(wrap_f, wrap_i, w, pa, pb, False, surface_buffers)
+    k = memo_count[0]
     if k < keys.shape[0]:
         keys[k, 0], keys[k, 1], keys[k, 2], keys[k, 3] = w, pa[0], pa[1], pa[2]
         keys[k, 4], keys[k, 5], keys[k, 6] = pb[0], pb[1], pb[2]
-        statuses[k], converged[k] = status, ok
+        flags[k, 0], flags[k, 1] = status, ok
         values[k, 0], values[k, 1], values[k, 2] = r1[0], r1[1], r1[2]
         values[k, 3], values[k, 4], values[k, 5], values[k, 6] = r2[0], r2[1], r2[2], arc
-        n_memo[0] = k + 1
+        memo_count[0] = k + 1
     return status, r1, r2, arc, ok
 
 
 @jitable
-def _best_wrap(work, w, a0, a1, shape, surface, single):
+def _best_wrap(points, nodes, tangents, has_reported, reported, memo, wrap_f, wrap_i, w, a0,
+               a1, surface_buffers):  # fmt: skip
     """(taken, where its tangent points go, status, r1, r2, arc length, converged) as
     :meth:`~.path._Work.best_wrap`."""
-    node_w, node_i = work[2], work[3]
+    keys, values, flags, memo_count = memo
     found, at, least = False, -1, np.inf
     best = (NAN3, NAN3, 0.0, True)
     status = _NO_WRAP
     for a in range(a0, a1):
-        if _same_surface(node_w, a, a + 1, surface):
+        if _same_surface(nodes, a, a + 1, wrap_i):
             continue
-        pa = _position(work, node_w[a], node_i[a])
-        pb = _position(work, node_w[a + 1], node_i[a + 1])
-        status, r1, r2, arc, converged = _wrap_once(work, w, shape, pa, pb, single)
+        wa, ia, wb, ib = nodes[a, 0], nodes[a, 1], nodes[a + 1, 0], nodes[a + 1, 1]
+        pa = _position(points, tangents, wa, ia)
+        pb = _position(points, tangents, wb, ib)
+        status, r1, r2, arc, converged = _wrap_once(
+            keys, values, flags, memo_count, wrap_f, wrap_i, w, pa, pb, surface_buffers
+        )
         if status == _MANDATORY:
             return True, a + 1, status, r1, r2, arc, converged
         if status == _WRAPPED:
-            ra = _reported(work, node_w[a], node_i[a])
-            rb = _reported(work, node_w[a + 1], node_i[a + 1])
+            ra = _reported(points, tangents, has_reported, reported, wa, ia)
+            rb = _reported(points, tangents, has_reported, reported, wb, ib)
             change = (distance(ra, r1) + arc + distance(rb, r2)) - distance(ra, rb)
             if change < least:
                 found, at, least = True, a + 1, change
@@ -405,11 +437,11 @@ def _best_wrap(work, w, a0, a1, shape, surface, single):
 
 
 @jitable
-def _apply(work, shape, wrap_range, surface_active, surface):
-    """OpenSim's passes over two or more wraps (:meth:`~.path._Work.apply`; one wrap:
-    :func:`_single_wrap`)."""
-    n = surface.shape[0]
-    order, results = work[16], work[17]
+def _apply(points, active, n, path, memo, wrap_f, wrap_i, surface_buffers, stack):
+    """OpenSim's passes over the muscle's ``n`` (two or more) wraps
+    (:meth:`~.path._Work.apply`; one wrap: :func:`_single_wrap`)."""
+    nodes, count, tangents, arcs, has_reported, reported, seg_len, at_, order, results = path
+    _start_path(active, n, nodes, count, has_reported, memo[3])
     for i in range(n):
         order[i], results[i] = i, _NO_WRAP
     last_length = np.inf
@@ -417,68 +449,71 @@ def _apply(work, shape, wrap_range, surface_active, surface):
         for i in range(n):
             w = order[i]
             results[i] = _NO_WRAP
-            _remove(work, w)
-            if not surface_active[w]:
+            _remove(nodes, count, w)
+            if not wrap_i[w, 6]:
                 continue
-            a0, a1 = _span(work, wrap_range[w])
+            a0, a1 = _span(active, nodes, count, wrap_i[w, 4], wrap_i[w, 5])
             if a0 < 0:
                 return  # no active point in the range: OpenSim stops wrapping here
-            found, at, status, r1, r2, arc, _ = _best_wrap(work, w, a0, a1, shape, surface, False)
+            found, at, status, r1, r2, arc, _ = _best_wrap(
+                points, nodes, tangents, has_reported, reported, memo, wrap_f, wrap_i, w, a0, a1,
+                surface_buffers,
+            )  # fmt: skip
             results[i] = status
             if found:
                 for k in range(3):
-                    work[4][w, 0, k], work[4][w, 1, k] = r1[k], r2[k]
-                work[5][w] = arc
-                _insert(work, at, w)
-        length = numpy_sum(_segment_lengths(work, surface), 0, work[1][0] - 1)
+                    tangents[w, 0, k], tangents[w, 1, k] = r1[k], r2[k]
+                arcs[w] = arc
+                _insert(nodes, count, at, w)
+        _segment_lengths(points, nodes, count[0], tangents, arcs, has_reported, reported,
+                         wrap_i, seg_len, at_)  # fmt: skip
+        length = pairwise_sum(seg_len, 0, count[0] - 1, stack)
         if abs(length - last_length) < LENGTH_CHANGE_M:
             break
         last_length = length
         if sweep == 0 and results[0] == _NO_WRAP and results[1] == _INSIDE:
             order[0], order[1] = 1, 0
-            _remove(work, 0)
+            _remove(nodes, count, 0)
 
 
 @jitable
-def _segment_lengths(work, surface):
-    """The path's segment lengths as OpenSim's length reads them (every node's reported
-    position asked for, in path order, first)."""
-    n, node_w, node_i = work[1][0], work[2], work[3]
-    at = work[15]
+def _segment_lengths(points, nodes, n, tangents, arcs, has_reported, reported, wrap_i, seg_len,
+                     at):  # fmt: skip
+    """The path's segment lengths (into ``seg_len``) as OpenSim's length reads them: every
+    node's reported position asked for, in path order, first (into ``at``)."""
     for k in range(n):
-        p = _reported(work, node_w[k], node_i[k])
+        p = _reported(points, tangents, has_reported, reported, nodes[k, 0], nodes[k, 1])
         at[k, 0], at[k, 1], at[k, 2] = p[0], p[1], p[2]
-    lengths = work[14][: max(n - 1, 0)]
     for k in range(n - 1):
-        if _same_surface(node_w, k, k + 1, surface):
-            lengths[k] = work[5][node_w[k + 1]] if node_i[k + 1] == 1 else 0.0
+        if _same_surface(nodes, k, k + 1, wrap_i):
+            seg_len[k] = arcs[nodes[k + 1, 0]] if nodes[k + 1, 1] == 1 else 0.0
         else:
-            lengths[k] = distance(at[k], at[k + 1])
-    return lengths
+            seg_len[k] = distance((at[k, 0], at[k, 1], at[k, 2]),
+                                  (at[k + 1, 0], at[k + 1, 1], at[k + 1, 2]))  # fmt: skip
 
 
 @jitable
-def _write(work, surface, all_surfaces, point_body, wrap_body, p0, w0, start, node_point,
-           node_wrap, node_body, positions, forces):  # fmt: skip
+def _write(points, path, wrap_i, all_surfaces, point_body, wrap_body, p0, w0, start, outputs,
+           stack):  # fmt: skip
     """The path's nodes into the output rows from ``start`` (global point and wrap indices),
     OpenSim's point forces per newton of tension (:func:`~.path.point_forces_per_tension`),
     and its length."""
-    lengths = _segment_lengths(work, surface)
-    n, node_w, node_i = work[1][0], work[2], work[3]
-    at = work[15]  # (the reported positions: :func:`_segment_lengths` wrote them)
-    for k in range(n):
-        w, i = node_w[k], node_i[k]
-        p = _position(work, w, i)
-        q = _reported(work, w, i)
+    nodes, count, tangents, arcs, has_reported, reported, seg_len, at, _, _ = path
+    _, _, node_point, node_wrap, node_body, positions, forces = outputs
+    n = count[0]
+    _segment_lengths(points, nodes, n, tangents, arcs, has_reported, reported, wrap_i, seg_len,
+                     at)  # fmt: skip
+    for k in range(n):  # (``at`` holds the reported positions: :func:`_segment_lengths`)
+        w, i = nodes[k, 0], nodes[k, 1]
+        p = _position(points, tangents, w, i)
         row = start + k
         positions[row, 0], positions[row, 1], positions[row, 2] = p[0], p[1], p[2]
-        at[k, 0], at[k, 1], at[k, 2] = q[0], q[1], q[2]
         if w < 0:
             node_point[row], node_body[row] = p0 + i, point_body[i]
         else:
             node_wrap[row], node_body[row] = w0 + w, wrap_body[w]
     _pulls(at, node_wrap, node_body, start, n, forces, all_surfaces)
-    return numpy_sum(lengths, 0, n - 1)
+    return pairwise_sum(seg_len, 0, n - 1, stack)
 
 
 @jitable
@@ -507,20 +542,20 @@ def _pulls(at, node_wrap, node_body, start, n, forces, surface):
 
 
 @jitable
-def _single_wrap(points, active, point_body, p0, w0, shape, wrap_range, surface_active,
-                 wrap_body, surface, start, node_point, node_wrap, node_body, positions,
-                 forces, lengths, at):  # fmt: skip
-    """(length, nodes) of a muscle with one wrap, written as :func:`_write` writes the general
-    path: the same steps as :func:`_apply` for one wrap (one pass; a tangent point is reported
-    where it is, as OpenSim's cache then holds) without its bookkeeping. ``lengths``, ``at``:
-    work buffers."""
+def _single_wrap(points, active, point_body, p0, w0, wrap_f, wrap_i, wrap_body, surface, start,
+                 outputs, lengths, at, surface_buffers, stack):  # fmt: skip
+    """(length, nodes) of a muscle with one wrap (row 0 of ``wrap_f``, ``wrap_i``), written as
+    :func:`_write` writes the general path: the same steps as :func:`_apply` for one wrap (one
+    pass; a tangent point is reported where it is, as OpenSim's cache then holds) without its
+    bookkeeping. ``lengths``, ``at``: work buffers."""
+    _, _, node_point, node_wrap, node_body, positions, forces = outputs
     n = 0
     for i in range(points.shape[0]):  # the active path points, in order (local indices)
         if active[i]:
             node_point[start + n] = i
             n += 1
     taken, at_k, r1, r2, arc = _single_best(
-        points, active, node_point[start : start + n], wrap_range, surface_active, shape
+        points, active, node_point, start, n, wrap_f, wrap_i, surface_buffers
     )
     total = n + 2 if taken else n
     for k in range(n - 1, -1, -1):  # the path points, moved past the tangent points
@@ -541,30 +576,32 @@ def _single_wrap(points, active, point_body, p0, w0, shape, wrap_range, surface_
         if node_wrap[start + k] >= 0 and node_wrap[start + k + 1] >= 0:
             lengths[k] = arc
         else:
-            lengths[k] = distance(at[k], at[k + 1])
+            lengths[k] = distance((at[k, 0], at[k, 1], at[k, 2]),
+                                  (at[k + 1, 0], at[k + 1, 1], at[k + 1, 2]))  # fmt: skip
     _pulls(at, node_wrap, node_body, start, total, forces, surface)
-    return numpy_sum(lengths, 0, total - 1), total
+    return pairwise_sum(lengths, 0, total - 1, stack), total
 
 
 @jitable
-def _single_best(points, active, nodes, wrap_range, surface_active, shape):
+def _single_best(points, active, nodes, start, n, wrap_f, wrap_i, surface_buffers):
     """(taken, where its tangent points go, r1, r2, arc length) of the one wrap over the path
-    through the active points ``nodes`` (local indices), as :func:`_best_wrap`."""
-    first, last = _first_last_active(active, wrap_range)
-    if not surface_active or first < 0 or last < 0:
+    through the active points ``nodes[start:start + n]`` (local indices), as
+    :func:`_best_wrap`."""
+    first, last = _first_last_active(active, wrap_i[0, 4], wrap_i[0, 5])
+    if not wrap_i[0, 6] or first < 0 or last < 0:
         return False, -1, NAN3, NAN3, 0.0
     a0 = a1 = -1
-    for k in range(nodes.shape[0]):
-        if nodes[k] == first and a0 < 0:
+    for k in range(n):
+        if nodes[start + k] == first and a0 < 0:
             a0 = k
-        if nodes[k] == last and a1 < 0:
+        if nodes[start + k] == last and a1 < 0:
             a1 = k
     taken, at_k, r1, r2, arc, least = False, -1, NAN3, NAN3, 0.0, np.inf
     for a in range(a0, a1):
-        i, j = nodes[a], nodes[a + 1]
+        i, j = nodes[start + a], nodes[start + a + 1]
         pa = (points[i, 0], points[i, 1], points[i, 2])
         pb = (points[j, 0], points[j, 1], points[j, 2])
-        status, q1, q2, q_arc, _ = _wrap(0, shape, pa, pb, True)
+        status, q1, q2, q_arc, _ = _wrap(wrap_f, wrap_i, 0, pa, pb, True, surface_buffers)
         if status == _MANDATORY:
             return True, a + 1, q1, q2, q_arc
         if status == _WRAPPED:
@@ -575,11 +612,12 @@ def _single_best(points, active, nodes, wrap_range, surface_active, shape):
 
 
 @jitable
-def _first_last_active(active, wrap_range):
-    """The first and last active path points within OpenSim's 1-based range (-1: none)."""
+def _first_last_active(active, range_lo, range_hi):
+    """The first and last active path points within OpenSim's 1-based range (-1: none; a
+    bound < 1: the first / last point)."""
     n_points = active.shape[0]
-    lo = 0 if wrap_range[0] < 1 else wrap_range[0] - 1
-    hi = n_points - 1 if wrap_range[1] < 1 else wrap_range[1] - 1
+    lo = 0 if range_lo < 1 else range_lo - 1
+    hi = n_points - 1 if range_hi < 1 else range_hi - 1
     first, last = -1, -1
     for j in range(lo, hi + 1):
         if active[j]:

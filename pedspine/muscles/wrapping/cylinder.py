@@ -54,6 +54,9 @@ AXIS = (0.0, 0.0, 1.0)
 #: tangency wanted at the end points when the tangent points are refined (rad)
 TANGENCY_TOLERANCE_RAD = 0.1 * math.pi / 180.0
 MAX_REFINEMENTS = 100
+#: added to the tolerance before a difference of cosines alone decides tangency (far above
+#: the arc cosine's rounding, ~1e-15 rad; see :func:`_off_tangent`)
+COSINE_MARGIN = 1e-12
 #: the helix is cut into pieces of about this length (m) to test tangency
 SPIRAL_STEP_M = 0.002
 _NO_WRAP, _INSIDE, _WRAPPED, _MANDATORY = STATUS_CODES
@@ -336,7 +339,7 @@ def _refine_tangent(p: Triple, r: Triple, w: Triple):
     """(moved, r'): tangent point r slid along the axis when the line p -> r and the helix's
     first piece r -> w meet the axis at angles more than the tolerance apart: to 1.5 times the
     way towards where the line p -> w crosses r's surface line (``moved`` False: r kept)."""
-    if not abs(acos(_axial_cosine(p, r)) - acos(_axial_cosine(r, w))) > TANGENCY_TOLERANCE_RAD:
+    if not _off_tangent(_axial_cosine(p, r), _axial_cosine(r, w)):
         return False, r
     p_foot = closest_point_on_z_line(p, r)
     w_foot = closest_point_on_z_line(w, r)
@@ -346,6 +349,19 @@ def _refine_tangent(p: Triple, r: Triple, w: Triple):
         r[1] + 1.5 * (crossing[1] - r[1]),
         r[2] + 1.5 * (crossing[2] - r[2]),
     )
+
+
+@jitable
+def _off_tangent(cos_a: float, cos_b: float) -> bool:
+    """``|acos(cos_a) - acos(cos_b)| > TANGENCY_TOLERANCE_RAD``, the arc cosines skipped where
+    the cosines alone decide it: for cosines within [-1, 1], |acos a - acos b| >= |a - b|
+    (the arc cosine's slope is at least 1 in magnitude), so a difference of cosines beyond
+    the tolerance (plus a margin far above acos's rounding) is beyond it in angle too. The
+    same answer as computing both angles, at every input (NaN and |cosine| > 1 included)."""
+    if -1.0 <= cos_a <= 1.0 and -1.0 <= cos_b <= 1.0:
+        if abs(cos_a - cos_b) > TANGENCY_TOLERANCE_RAD + COSINE_MARGIN:
+            return True
+    return abs(acos(cos_a) - acos(cos_b)) > TANGENCY_TOLERANCE_RAD
 
 
 @jitable

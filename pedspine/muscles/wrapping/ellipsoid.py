@@ -30,8 +30,8 @@ import math
 import numpy as np
 
 from ...compiled import jitable, kernel
-from .ellipsoid_path import surface_path, tangent_point
-from .ellipsoid_projection import closest_point, closest_points
+from .ellipsoid_path import path_buffers, surface_path, tangent_point, tangent_work
+from .ellipsoid_projection import closest_point
 from .surface import ALL_SIDES, INSIDE, NO_WRAP, STATUS_CODES, Quadrant, SurfaceWrap, WrapStatus
 from .triples import NAN3, along, array, cross, dot, sub, triple, unit
 from .vectors import sign
@@ -78,17 +78,51 @@ def ellipsoid_kernel(p1, p2, semi_axes_m, quadrant_axis, quadrant_sign, method, 
     """The ellipsoid's wrap of p1 -> p2 (tuples of floats, surface frame, m; the quadrant as
     its axis and sign; ``method`` the index in :data:`METHODS`) as (status, r1, r2, arc
     length, (k, 3) arc points, converged), as :func:`~.cylinder.cylinder_kernel`'s."""
+    buffers = ellipsoid_buffers()
+    status, r1, r2, length, n_points, scale = _solution(
+        p1, p2, semi_axes_m, quadrant_axis, quadrant_sign, method, buffers
+    )
+    pts = buffers[0][0]
+    out = np.empty((n_points if with_arc else 0, 3))  # (divided by the scale: numpy's)
+    for i in range(out.shape[0]):
+        for k in range(3):
+            out[i, k] = pts[i, k] / scale
+    return status, r1, r2, length, out, True
+
+
+@jitable
+def ellipsoid_buffers():
+    """The work arrays of an ellipsoid's solution: (:func:`~.ellipsoid_path.path_buffers`,
+    :func:`~.ellipsoid_path.tangent_work`); allocated by the caller, so that the solution
+    allocates nothing (the batched kernel runs without numba's reference counting)."""
+    return path_buffers(), tangent_work()
+
+
+@jitable
+def ellipsoid_solution(p1, p2, semi_axes_m, quadrant_axis, quadrant_sign, method, buffers):
+    """:func:`ellipsoid_kernel`'s solution without its arc points, for compiled callers:
+    (status, r1, r2, arc length, converged); ``buffers``: :func:`ellipsoid_buffers`."""
+    status, r1, r2, length, _, _ = _solution(
+        p1, p2, semi_axes_m, quadrant_axis, quadrant_sign, method, buffers
+    )
+    return status, r1, r2, length, True
+
+
+@jitable
+def _solution(p1, p2, semi_axes_m, quadrant_axis, quadrant_sign, method, buffers):
+    """(status, r1, r2, arc length, the arc's point count, the scale); the arc's points, in
+    scaled coordinates, in ``buffers[0][0]``."""
     dims = semi_axes_m
     scale = 3.0 / (dims[0] + dims[1] + dims[2])
     q1, q2, abc = _scaled(scale, p1), _scaled(scale, p2), _scaled(scale, dims)
     e1, e2 = _excess(q1, abc), _excess(q2, abc)
     if e1 < -1e-4 or e2 < -1e-4:
-        return _INSIDE, NAN3, NAN3, 0.0, np.empty((0, 3)), True
+        return _INSIDE, NAN3, NAN3, 0.0, 0, scale
     if abs(dot(unit(q1)[0], unit(q2)[0]) - 1.0) < 1e-4:
-        return _NO_WRAP, NAN3, NAN3, 0.0, np.empty((0, 3)), True
+        return _NO_WRAP, NAN3, NAN3, 0.0, 0, scale
     crosses, x1, x2 = _crossings(q1, q2, abc)
     if not crosses:
-        return _NO_WRAP, NAN3, NAN3, 0.0, np.empty((0, 3)), True
+        return _NO_WRAP, NAN3, NAN3, 0.0, 0, scale
     centre = (0.0, 0.0, 0.0)
     c1, fan_weight, t_axis = _plane_point(q1, q2, abc, x1, x2, method)
     start1 = start2 = c1  # the tangent iterations start at c1 ...
@@ -99,16 +133,13 @@ def ellipsoid_kernel(p1, p2, semi_axes_m, quadrant_axis, quadrant_sign, method, 
         start2 = start1
     normal, _ = unit(cross(sub(q1, q2), sub(q1, c1)))
     offset = -dot(normal, c1)
-    r1 = tangent_point(e1, start1, q1, centre, abc, normal, offset)
-    r2 = tangent_point(e2, start2, q2, centre, abc, normal, offset)
-    pts, length = surface_path(r1, r2, centre, abc, normal, offset, False, scale)
-    if quadrant_sign != 0 and pts.shape[0] > 2 and _turns_back(q1, q2, r1, r2, pts):
-        pts, length = surface_path(r1, r2, centre, abc, normal, offset, True, scale)
-    out = np.empty((pts.shape[0] if with_arc else 0, 3))  # (divided by the scale: numpy's)
-    for i in range(out.shape[0]):
-        for k in range(3):
-            out[i, k] = pts[i, k] / scale
-    return _MANDATORY, _divided(r1, scale), _divided(r2, scale), length / scale, out, True
+    path, work = buffers
+    r1 = tangent_point(e1, start1, q1, centre, abc, normal, offset, work)
+    r2 = tangent_point(e2, start2, q2, centre, abc, normal, offset, work)
+    n, length = surface_path(r1, r2, centre, abc, normal, offset, False, scale, path)
+    if quadrant_sign != 0 and n > 2 and _turns_back(q1, q2, r1, r2, path[0], n):
+        n, length = surface_path(r1, r2, centre, abc, normal, offset, True, scale, path)
+    return _MANDATORY, _divided(r1, scale), _divided(r2, scale), length / scale, n, scale
 
 
 @jitable
@@ -198,24 +229,20 @@ def _plane_point(q1, q2, abc, x1, x2, method):
 def _with_fan(abc, x1, chord, axial_c1, mu):
     """(c1, fan weight): the fan's point (the mean direction from chord samples to their
     projections, from the chord's middle), blended with the axial point when mu is between
-    BLEND_MIN and BLEND_MAX."""
-    n = FAN_SAMPLES - 2
-    samples = np.empty((n, 3))
-    for i in range(n):
-        f = (i + 1) / FAN_SAMPLES
-        for k in range(3):
-            samples[i, k] = x1[k] + f * chord[k]
-    projected = closest_points(abc, samples)
-    for i in range(1, n):  # a projection that did not stop takes the one before it
-        if projected[i, 0] != projected[i, 0]:
-            for k in range(3):
-                projected[i, k] = projected[i - 1, k]
+    BLEND_MIN and BLEND_MAX. A projection that did not stop takes the one before it."""
     total = (0.0, 0.0, 0.0)
     eps = np.finfo(np.float64).eps
-    for i in range(n):
-        b0 = projected[i, 0] - samples[i, 0]
-        b1 = projected[i, 1] - samples[i, 1]
-        b2 = projected[i, 2] - samples[i, 2]
+    before = NAN3
+    for i in range(FAN_SAMPLES - 2):
+        f = (i + 1) / FAN_SAMPLES
+        sample = (x1[0] + f * chord[0], x1[1] + f * chord[1], x1[2] + f * chord[2])
+        _, projected = closest_point(abc, sample, -1, True)
+        if projected[0] != projected[0]:
+            projected = before
+        before = projected
+        b0 = projected[0] - sample[0]
+        b1 = projected[1] - sample[1]
+        b2 = projected[2] - sample[2]
         length = math.sqrt(b0 * b0 + b1 * b1 + b2 * b2)
         if length >= eps:
             b0, b1, b2 = b0 / length, b1 / length, b2 / length
@@ -268,9 +295,10 @@ def _with(v, i, x):
 
 
 @jitable
-def _turns_back(q1, q2, r1, r2, pts) -> bool:
-    """The first or last piece of the surface path points back towards its end point."""
-    k = pts.shape[0] - 2
+def _turns_back(q1, q2, r1, r2, pts, n) -> bool:
+    """The first or last piece of the surface path (its ``n`` points) points back towards its
+    end point."""
+    k = n - 2
     a, _ = unit(sub(q1, r1))
     b, _ = unit((pts[1, 0] - r1[0], pts[1, 1] - r1[1], pts[1, 2] - r1[2]))
     c, _ = unit(sub(q2, r2))

@@ -23,7 +23,7 @@ import numpy as np
 
 from ...compiled import jitable
 from .triples import add, along, cross, dot, norm, sub, unit
-from .vectors import acos, numpy_sum
+from .vectors import acos, pairwise_sum, sum_stack
 
 RESIDUAL_SQ = 1e-8
 MAX_STEPS = 50
@@ -34,11 +34,18 @@ MAX_PIECES = 499
 
 
 @jitable
-def tangent_point(excess, start, end_point, centre, abc, normal, offset):
+def tangent_work():
+    """The work array :func:`tangent_point` needs: (4, 16) floats."""
+    return np.empty((4, 16))
+
+
+@jitable
+def tangent_point(excess, start, end_point, centre, abc, normal, offset, work):
     """The tangent point of ``end_point`` in the plane, iterated from ``start`` (3-vectors).
 
     ``excess``: ``sum((end_point - centre)^2 / abc^2) - 1``; an end point on the ellipsoid
-    (|excess| < 1e-4) is its own tangent point.
+    (|excess| < 1e-4) is its own tangent point. ``work``: :func:`tangent_work` (the
+    iteration allocates nothing).
     """
     if abs(excess) < 1e-4:
         return end_point
@@ -49,28 +56,34 @@ def tangent_point(excess, start, end_point, centre, abc, normal, offset):
     ssq = _residual_sq(r, d, end_point, centre, abc, normal, offset)
     ssq_old = ssq
     damping = 0.01
-    step = np.zeros(4)
+    jac_t, normal_eq, m = work[:, 0:4], work[:, 4:8], work[:, 8:12]
+    grad, diag, solved, step = work[:, 12], work[:, 13], work[:, 14], work[:, 15]
+    for i in range(4):
+        step[i] = 0.0
     for _ in range(MAX_STEPS):
         if not ssq > RESIDUAL_SQ:
             break
-        jac_t = _jacobian_t(r, end_point, centre, ia2, normal)
+        _jacobian_t(r, end_point, centre, ia2, normal, jac_t)
         scale = _step_scale(end_point, r, centre)
         res = _residuals(r, d, end_point, centre, abc, normal, offset)
-        grad = np.zeros(4)
-        normal_eq = np.zeros((4, 4))
+        for i in range(4):
+            grad[i] = 0.0
+            for j in range(4):
+                normal_eq[i, j] = 0.0
         for i in range(4):
             for k in range(4):
                 grad[i] -= jac_t[i, k] * res[k]
                 for j in range(4):
                     normal_eq[i, j] += jac_t[i, k] * jac_t[j, k]
-        diag = np.array([normal_eq[i, i] for i in range(4)])
+        for i in range(4):
+            diag[i] = normal_eq[i, i]
         # damp until a trial improves on the trial before it (steps accumulate, as OpenSim's)
         for _ in range(MAX_DAMPING_STEPS):
             if not ssq >= ssq_old:
                 break
             for i in range(4):
                 normal_eq[i, i] = diag[i] * (1.0 + damping)
-            solved = _solve4(normal_eq, grad)
+            _solve4(normal_eq, grad, m, solved)
             for i in range(4):
                 step[i] = scale * solved[i] / 16.0
             r, d = add(r, (step[0], step[1], step[2])), d + step[3]
@@ -92,10 +105,13 @@ def tangent_point(excess, start, end_point, centre, abc, normal, offset):
 
 
 @jitable
-def _solve4(a, b):
-    """x with ``a x = b`` (4 x 4, Gaussian elimination with partial pivoting; a, b kept)."""
-    m = a.copy()
-    x = b.copy()
+def _solve4(a, b, m, x):
+    """x with ``a x = b`` into ``x`` (4 x 4, Gaussian elimination with partial pivoting on
+    ``m``, a copy of a; a, b kept)."""
+    for i in range(4):
+        x[i] = b[i]
+        for k in range(4):
+            m[i, k] = a[i, k]
     for col in range(4):
         pivot = col
         for row in range(col + 1, 4):
@@ -114,22 +130,21 @@ def _solve4(a, b):
         for k in range(row + 1, 4):
             x[row] -= m[row, k] * x[k]
         x[row] /= m[row, row]
-    return x
 
 
 @jitable
-def _jacobian_t(r, end_point, centre, inv_a2, normal):
-    """(4, 4) transposed Jacobian of the residuals; rows: the unknowns (r, d), columns: the
-    four residuals."""
-    out = np.zeros((4, 4))
+def _jacobian_t(r, end_point, centre, inv_a2, normal, out):
+    """(4, 4) transposed Jacobian of the residuals into ``out``; rows: the unknowns (r, d),
+    columns: the four residuals."""
     for i in range(3):
         out[i, 0] = normal[i]
         out[i, 1] = 2.0 * (r[i] - centre[i]) * inv_a2[i]
         out[i, 2] = 2.0 * (2.0 * r[i] - centre[i]) * inv_a2[i]
         out[i, 3] = 2.0 * end_point[i] * inv_a2[i]
+    out[3, 0] = 0.0
+    out[3, 1] = 0.0
     out[3, 2] = 1.0
     out[3, 3] = 1.0
-    return out
 
 
 @jitable
@@ -164,16 +179,23 @@ def _residual_sq(r, d, end_point, centre, abc, normal, offset) -> float:
 
 
 @jitable
-def surface_path(r1, r2, centre, abc, normal, offset, far_side, scale):
-    """((k, 3) points r1 ... r2, polyline length), scaled coordinates (3-vectors); ``scale``
-    is the coordinates' scale factor (to count the pieces in metres); ``far_side``: the long
-    way round the cut."""
+def path_buffers():
+    """The buffers :func:`surface_path` writes into: (points (MAX_PIECES + 1, 3), pieces
+    (MAX_PIECES,), :func:`~.vectors.sum_stack`)."""
+    return np.empty((MAX_PIECES + 1, 3)), np.empty(MAX_PIECES), sum_stack()
+
+
+@jitable
+def surface_path(r1, r2, centre, abc, normal, offset, far_side, scale, buffers):
+    """(k, polyline length): the path's k points r1 ... r2 written into ``buffers[0]``
+    (:func:`path_buffers`), scaled coordinates (3-vectors); ``scale`` is the coordinates'
+    scale factor (to count the pieces in metres); ``far_side``: the long way round the cut."""
+    pts, pieces, stack = buffers
     chord = norm(sub(r1, r2)) / scale
     if chord < SHORT_CHORD_M:
-        pts = np.empty((2, 3))
         for k in range(3):
             pts[0, k], pts[1, k] = r1[k], r2[k]
-        return pts, chord * scale
+        return 2, chord * scale
     n = min(int(chord / SHORT_CHORD_M), MAX_PIECES) if chord == chord else 1  # (NaN: 1)
     axis = 0  # first of the largest |normal|
     for i in (1, 2):
@@ -198,7 +220,6 @@ def surface_path(r1, r2, centre, abc, normal, offset, far_side, scale):
         (hub[2] - centre[2]) / abc[2],
     )
     qc = dot(f2, f2) - 1.0
-    pts = np.empty((n + 1, 3))
     for k in range(3):
         pts[0, k], pts[n, k] = r1[k], r2[k]
     for i in range(1, n):
@@ -215,9 +236,8 @@ def surface_path(r1, r2, centre, abc, normal, offset, far_side, scale):
         )
         for k in range(3):
             pts[i, k] = hub[k] + reach * ray[k]
-    pieces = np.empty(n)
     for i in range(n):
         pieces[i] = norm(
             (pts[i + 1, 0] - pts[i, 0], pts[i + 1, 1] - pts[i, 1], pts[i + 1, 2] - pts[i, 2])
         )
-    return pts, numpy_sum(pieces, 0, n)
+    return n + 1, pairwise_sum(pieces, 0, n, stack)

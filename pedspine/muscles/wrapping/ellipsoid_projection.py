@@ -15,8 +15,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from ...compiled import jitable
 from .triples import NAN3
 from .vectors import ROUNDOFF
@@ -31,7 +29,7 @@ def closest_point(abc, p, plane_axis=-1, squares_first=False):
     (3-vectors); ``plane_axis`` 0, 1, 2 forces the ellipse in the plane where that coordinate
     is p's (OpenSim's ``specialCaseAxis``); -1 chooses it when p lies on a coordinate plane.
     ``found`` False (the point NaN) when the iteration does not stop. ``squares_first``:
-    ``a^2 (u^2)`` rather than ``(a^2 u) u`` (the fan's rounding, :func:`closest_points`)."""
+    ``a^2 (u^2)`` rather than ``(a^2 u) u`` (the rounding of the ellipsoid's fan)."""
     a, b, c = abc[0], abc[1], abc[2]
     u, v, w = p[0], p[1], p[2]
     if plane_axis < 0:
@@ -58,18 +56,6 @@ def closest_point(abc, p, plane_axis=-1, squares_first=False):
             return True, (a2 * u / pp, b2 * v / qq, c2 * w / rr)
         t -= f / _secular_slope(pp, qq, rr, a2u2, b2v2, c2w2)
     return False, NAN3
-
-
-@jitable
-def closest_points(abc, points):
-    """(k, 3) :func:`closest_point` of (k, 3) points (``plane_axis`` -1), NaN rows where the
-    iteration does not stop."""
-    out = np.full((points.shape[0], 3), np.nan)
-    for k in range(points.shape[0]):
-        found, q = closest_point(abc, (points[k, 0], points[k, 1], points[k, 2]), -1, True)
-        if found:
-            out[k, 0], out[k, 1], out[k, 2] = q[0], q[1], q[2]
-    return out
 
 
 @jitable

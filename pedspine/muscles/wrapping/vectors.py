@@ -74,17 +74,34 @@ def closest_point_on_line(
     return closest, (t / mag2 if mag2 != 0.0 else math.nan)
 
 
+#: depth of :func:`pairwise_sum`'s stack (numpy's recursion halves the count each level)
+SUM_STACK_DEPTH = 64
+
+
 @jitable
 def numpy_sum(a, lo, n):
+    """``np.sum(a[lo:lo + n])`` bit for bit (:func:`pairwise_sum` with a stack of its own)."""
+    return pairwise_sum(a, lo, n, sum_stack())
+
+
+@jitable
+def sum_stack():
+    """The work arrays :func:`pairwise_sum` needs: (SUM_STACK_DEPTH, 3) int64 and
+    (SUM_STACK_DEPTH,) float64."""
+    return np.empty((SUM_STACK_DEPTH, 3), np.int64), np.empty(SUM_STACK_DEPTH)
+
+
+@jitable
+def pairwise_sum(a, lo, n, stack):
     """``np.sum(a[lo:lo + n])`` bit for bit: numpy's pairwise summation of float64, its
-    recursion (halves rounded down to multiples of 8 above 128 terms) unrolled on a stack."""
+    recursion (halves rounded down to multiples of 8 above 128 terms) unrolled on ``stack``
+    (:func:`sum_stack`; allocation-free, for the kernels that allocate nothing)."""
     if n <= 128:
         return _pairwise_block(a, lo, n)
-    starts, sizes, phases = np.empty(64, np.int64), np.empty(64, np.int64), np.zeros(64, np.int64)
-    values = np.empty(64)
-    starts[0], sizes[0], top, done = lo, n, 0, 0
+    nodes, values = stack  # nodes: (start, size, phase) of each pending part
+    nodes[0, 0], nodes[0, 1], nodes[0, 2], top, done = lo, n, 0, 0, 0
     while top >= 0:
-        start, size = starts[top], sizes[top]
+        start, size = nodes[top, 0], nodes[top, 1]
         if size <= 128:
             values[done] = _pairwise_block(a, start, size)
             done += 1
@@ -92,17 +109,17 @@ def numpy_sum(a, lo, n):
             continue
         half = size // 2
         half -= half % 8
-        if phases[top] == 2:  # both halves summed: combine them
+        if nodes[top, 2] == 2:  # both halves summed: combine them
             values[done - 2] = values[done - 2] + values[done - 1]
             done -= 1
             top -= 1
             continue
-        phases[top] += 1
-        first = phases[top] == 1
+        nodes[top, 2] += 1
+        first = nodes[top, 2] == 1
         top += 1
-        starts[top] = start if first else start + half
-        sizes[top] = half if first else size - half
-        phases[top] = 0
+        nodes[top, 0] = start if first else start + half
+        nodes[top, 1] = half if first else size - half
+        nodes[top, 2] = 0
     return values[0]
 
 
@@ -114,13 +131,15 @@ def _pairwise_block(a, lo, n):
         for i in range(n):
             res += a[lo + i]
         return res
-    r = a[lo : lo + 8].copy()
+    r0, r1, r2, r3 = a[lo], a[lo + 1], a[lo + 2], a[lo + 3]
+    r4, r5, r6, r7 = a[lo + 4], a[lo + 5], a[lo + 6], a[lo + 7]
     i = 8
     while i < n - n % 8:
-        for j in range(8):
-            r[j] += a[lo + i + j]
+        k = lo + i
+        r0, r1, r2, r3 = r0 + a[k], r1 + a[k + 1], r2 + a[k + 2], r3 + a[k + 3]
+        r4, r5, r6, r7 = r4 + a[k + 4], r5 + a[k + 5], r6 + a[k + 6], r7 + a[k + 7]
         i += 8
-    res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
     for i in range(n - n % 8, n):
         res += a[lo + i]
     return res
