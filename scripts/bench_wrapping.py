@@ -1,17 +1,26 @@
 """Benchmark: the cost of muscle wrapping in the hot path (issue 19's speed targets).
 
 * muscle geometry (lengths and moment arms, ``MuscleGeometry.at``) of the cyclist model (520
-  muscles, 66 of them wrapping over 60 cylinders and 9 ellipsoids) with wrapping against the
-  same geometry with every wrap ignored (``MuscleGeometry(model, wrapping=False)``: the
-  straight lines pedspine used before), at the same poses; target: at most 2x;
-* static optimisation + spinal loads (``StaticOptimization.solve`` and the result's
-  ``spinal_loads``) of a pediatric model (no wraps in the pediatric models yet) with this
-  checkout against a baseline checkout (``--baseline``, e.g. the main branch's worktree, run in
-  a subprocess with its own ``PYTHONPATH``); target: at most 1.5x.
+  muscles, 66 of them wrapping over 60 cylinders and 9 ellipsoids) with wrapping, target at
+  most 2x "today's" geometry, read two ways:
 
-Medians over the poses and repeats; the two sides of each ratio are measured interleaved, so
-that a machine shared with other work loads both alike. Prints every figure and each target
-with "met" or "NOT met".
+  - against the same code with every wrap ignored (``MuscleGeometry(model, wrapping=False)``:
+    the straight lines pedspine used before), at the same poses, the two interleaved in one
+    process: what the wraps themselves cost;
+  - with ``--baseline``, against the geometry of a checkout from before wrapping (e.g. commit
+    5661f57, where every muscle is straight), run in a subprocess with its own ``PYTHONPATH``,
+    once with the machine's BLAS threads and once with one (that checkout did not limit them;
+    the faster of the two is the comparison): what a user's geometry call costs now against
+    then;
+
+* static optimisation + spinal loads (``StaticOptimization.solve`` and the result's
+  ``spinal_loads``) of a pediatric model with this checkout against the ``--baseline``
+  checkout; target: at most 1.5x.
+
+Medians over the poses and repeats; the sides are measured in alternating rounds, so that a
+machine shared with other work loads both alike. Nothing else runs between the timed calls
+(the wrapped muscles are counted beforehand: reading ``wrapped_paths`` builds Python objects).
+Prints every figure and each target with "met" or "NOT met".
 
     python scripts/bench_wrapping.py [--repeat N] [--pediatric female_10] [--baseline PATH]
 """
@@ -19,6 +28,7 @@ with "met" or "NOT met".
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import statistics
@@ -51,29 +61,39 @@ def poses(model):
     ]
 
 
-def geometry_ms(repeat: int) -> tuple[float, float, int]:
-    """(median ms with wrapping, without, wrapped muscle-poses) on the cyclist model."""
+def _cyclist_frames():
     from pedspine.frame import Frame
     from pedspine.model import Model
-    from pedspine.muscles.geometry import MuscleGeometry
 
     model = Model.shipped("cyclistFullBodyMuscle")
     data = model.pin_model.createData()
-    frames = [Frame(model, q, data=data) for q in poses(model)]
-    sides = {True: MuscleGeometry(model), False: MuscleGeometry(model, wrapping=False)}
-    times: dict[bool, list[float]] = {True: [], False: []}
-    wrapped = 0
+    return model, [Frame(model, q, data=data) for q in poses(model)]
+
+
+def _times_ms(sides: dict, frames, repeat: int) -> dict:
+    """Per side, the ``at`` call's time (ms) at every frame, ``repeat`` times, the sides
+    interleaved frame by frame."""
+    times = {k: [] for k in sides}
     for _ in range(repeat):
         for frame in frames:
-            for wrapping, geometry in sides.items():
+            for key, geometry in sides.items():
                 t0 = time.perf_counter()
-                state = geometry.at(frame)
-                times[wrapping].append(time.perf_counter() - t0)
-                if wrapping:
-                    paths = state.wrapped_paths.values()
-                    wrapped += sum(any(w is not None for w in p.wraps) for p in paths)
-    med = {k: 1e3 * statistics.median(v) for k, v in times.items()}
-    return med[True], med[False], wrapped // repeat
+                geometry.at(frame)
+                times[key].append(1e3 * (time.perf_counter() - t0))
+    return times
+
+
+def geometry_timer():
+    """A function ``n -> times``: ``MuscleGeometry(model).at`` of the cyclist at the bench's
+    poses, ``n`` rounds, each call's time (ms); the geometry and the frames made (and warmed
+    up) once, with whatever geometry the checkout that runs it has."""
+    from pedspine.muscles.geometry import MuscleGeometry
+
+    model, frames = _cyclist_frames()
+    geometry = MuscleGeometry(model)
+    for frame in frames:
+        geometry.at(frame)
+    return lambda n: _times_ms({0: geometry}, frames, n)[0]
 
 
 def statics_times_ms(name: str, repeat: int) -> list[float]:
@@ -96,18 +116,106 @@ def statics_times_ms(name: str, repeat: int) -> list[float]:
     return out
 
 
-def baseline_statics(baseline: Path, name: str, repeat: int) -> list[float]:
-    """:func:`statics_times_ms` run by the baseline checkout's pedspine (a subprocess)."""
-    env = {**os.environ, "PYTHONPATH": str(baseline)}
+def in_checkout(checkout: Path, call: str, env: dict | None = None):
+    """``call`` (a function of this script, e.g. ``"statics_times_ms('female_10', 5)"``) run
+    by the checkout's pedspine in a subprocess; its JSON result."""
+    env = {**os.environ, **(env or {}), "PYTHONPATH": str(checkout)}
     code = (
         f"import sys, json; sys.path.insert(0, {str(REPO / 'scripts')!r}); "
-        "from bench_wrapping import statics_times_ms; "
-        f"print(json.dumps(statics_times_ms({name!r}, {repeat})))"
+        f"import bench_wrapping as b; print(json.dumps(b.{call}))"
     )
     run = subprocess.run(
         [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
     )
     return json.loads(run.stdout.strip().splitlines()[-1])
+
+
+ONE_THREAD = {k: "1" for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
+WORKER = """
+import sys, json
+sys.path.insert(0, {scripts!r})
+import bench_wrapping
+timer = bench_wrapping.geometry_timer()
+print("ready", flush=True)
+for line in sys.stdin:
+    print(json.dumps(timer(int(line))), flush=True)
+"""
+
+
+@contextlib.contextmanager
+def geometry_worker(checkout: Path, env: dict | None = None):
+    """A subprocess running :func:`geometry_timer` with the checkout's pedspine: a function
+    ``n -> times`` that asks it for ``n`` rounds (so that the sides can alternate every few
+    tens of milliseconds: the machine's speed drifts within seconds)."""
+    env = {**os.environ, **(env or {}), "PYTHONPATH": str(checkout)}
+    code = WORKER.format(scripts=str(REPO / "scripts"))
+    with subprocess.Popen(
+        [sys.executable, "-c", code], env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+        text=True,
+    ) as worker:  # fmt: skip
+        if worker.stdout.readline().strip() != "ready":
+            raise RuntimeError(f"the geometry worker at {checkout} did not start")
+
+        def times(n: int) -> list[float]:
+            worker.stdin.write(f"{n}\n")
+            worker.stdin.flush()
+            return json.loads(worker.stdout.readline())
+
+        try:
+            yield times
+        finally:
+            worker.stdin.close()
+
+
+#: rounds of the poses each side runs before the next takes over: short against the machine's
+#: drifts (seconds), long against each process finding its data evicted by the other's
+BURST = 10
+
+
+def report_geometry(repeat: int, baseline: Path | None) -> None:
+    """Print the geometry figures (both readings with a baseline), the sides alternating
+    every :data:`BURST` rounds of the poses (``repeat`` rounds in all)."""
+    from pedspine.muscles.geometry import MuscleGeometry
+
+    model, frames = _cyclist_frames()
+    sides = {True: MuscleGeometry(model), False: MuscleGeometry(model, wrapping=False)}
+    wrapped = 0
+    for frame in frames:  # (also the warm-up)
+        sides[False].at(frame)
+        paths = sides[True].at(frame).wrapped_paths.values()
+        wrapped += sum(any(w is not None for w in p.wraps) for p in paths)
+    ours: dict = {True: [], False: []}
+    theirs: dict[str, list[float]] = {"default threads": [], "one BLAS thread": []}
+    with contextlib.ExitStack() as stack:
+        workers = {}
+        if baseline is not None:
+            workers = {
+                "default threads": stack.enter_context(geometry_worker(baseline)),
+                "one BLAS thread": stack.enter_context(geometry_worker(baseline, ONE_THREAD)),
+            }
+        for _ in range(max(repeat // BURST, 1)):
+            for key, times in _times_ms(sides, frames, BURST).items():
+                ours[key] += times
+            for key, worker in workers.items():
+                theirs[key] += worker(BURST)
+    mine, plain = statistics.median(ours[True]), statistics.median(ours[False])
+    ratio = mine / plain
+    print(
+        f"cyclist muscle geometry: {mine:.3f} ms with wrapping ({wrapped} of "
+        f"{66 * len(POSES_DEG)} wrapping muscle-poses wrap), {plain:.3f} ms without; "
+        f"{ratio:.2f}x; target <= {GEOMETRY_TARGET}x: {verdict(ratio <= GEOMETRY_TARGET)}"
+    )
+    if baseline is None:
+        print("cyclist muscle geometry against a checkout before wrapping: no --baseline given")
+        return
+    medians = {k: statistics.median(v) for k, v in theirs.items()}
+    ratio = mine / min(medians.values())
+    print(
+        f"cyclist muscle geometry at {baseline}: "
+        + ", ".join(f"{v:.3f} ms ({k})" for k, v in medians.items())
+        + f"; here with wrapping {mine:.3f} ms: {ratio:.2f}x the faster; "
+        f"target <= {GEOMETRY_TARGET}x: {verdict(ratio <= GEOMETRY_TARGET)}"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -119,20 +227,14 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = parser.parse_args(argv)
 
-    with_ms, without_ms, wrapped = geometry_ms(args.repeat)
-    ratio = with_ms / without_ms
-    print(
-        f"cyclist muscle geometry: {with_ms:.2f} ms with wrapping ({wrapped} of "
-        f"{66 * len(POSES_DEG)} wrapping muscle-poses wrap), {without_ms:.2f} ms without; "
-        f"{ratio:.1f}x; target <= {GEOMETRY_TARGET}x: {verdict(ratio <= GEOMETRY_TARGET)}"
-    )
+    report_geometry(args.repeat, args.baseline)
     if args.baseline is None:
         print("pediatric statics: no --baseline checkout given, ratio not measured")
         return 0
     ours, theirs = [], []
     for _ in range(3):  # interleaved: this checkout, then the baseline, three times
         ours += statics_times_ms(args.pediatric, args.repeat)
-        theirs += baseline_statics(args.baseline, args.pediatric, args.repeat)
+        theirs += in_checkout(args.baseline, f"statics_times_ms({args.pediatric!r}, {args.repeat})")
     ours_ms, theirs_ms = statistics.median(ours), statistics.median(theirs)
     ratio = ours_ms / theirs_ms
     print(

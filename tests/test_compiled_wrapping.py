@@ -220,3 +220,23 @@ def test_tangency_test_skips_arc_cosines_only_where_the_cosines_decide():
         assert cylinder._off_tangent(x, y) == expected, (x, y)
         assert compiled(x, y) == expected, (x, y)
     assert skipped > 1000, f"only {skipped} pairs decided by their cosines"
+
+
+def test_the_kernels_work_arrays_carry_nothing_from_one_call_to_the_next():
+    """One geometry reuses its kernel's work arrays call after call (per thread): the cyclist at
+    seeded poses visited forwards, then backwards, and by a fresh geometry each, gives the
+    same bits; a pickled geometry (how a process pool receives a solver) too."""
+    import pickle
+
+    model = _models()["cyclistFullBodyMuscle"]
+    poses = _poses(model)[:6]
+    reused = MuscleGeometry(model)
+    forwards = [reused.at(Frame(model, q)) for q in poses]
+    backwards = [reused.at(Frame(model, q)) for q in reversed(poses)][::-1]
+    copied = pickle.loads(pickle.dumps(reused))
+    for k, q in enumerate(poses):
+        fresh = MuscleGeometry(model).at(Frame(model, q))
+        where = f"cyclistFullBodyMuscle, pose {k} (seed {POSE_SEED})"
+        _assert_same_state(forwards[k], fresh, f"{where}, forwards")
+        _assert_same_state(backwards[k], fresh, f"{where}, backwards")
+        _assert_same_state(copied.at(Frame(copied.model, q)), fresh, f"{where}, unpickled")

@@ -94,6 +94,17 @@ def test_bench_startup_prints_its_figures(capsys):
         assert "s (target < 0.5 s: " in line and line.endswith("met)"), line
 
 
+def test_bench_wrapping_measures_both_readings(capsys):
+    """The wrapped geometry against this checkout's straight one (in process) and against a
+    baseline checkout's (worker subprocesses; the repository itself stands in for one)."""
+    script = load_script("bench_wrapping")
+    script.report_geometry(script.BURST, REPO)
+    out = capsys.readouterr().out
+    assert "(150 of 264 wrapping muscle-poses wrap)" in out, out
+    assert f"cyclist muscle geometry at {REPO}: " in out, out
+    assert "(default threads)" in out and "(one BLAS thread)" in out, out
+
+
 def test_bench_frame_measures_both_models():
     figures = load_script("bench_frame").measure(1)
     for name, (total_ms, spinal_ms, qp_ms) in figures.items():

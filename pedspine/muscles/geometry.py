@@ -140,6 +140,7 @@ class MuscleGeometry:
         self._col = {c: i for i, c in enumerate(self.coordinates)}
         self._paths = _path_layout(model)
         self._wrapping = wrapping_muscles(model, self._paths.muscle_of) if wrapping else ()
+        self._wrapping_by_muscle = {w.muscle: w for w in self._wrapping}  # (read, never changed)
         # the coordinate column each extended Jacobian column drives
         fold = layout.column_to_coordinate
         self._ext_col = np.argmax(fold != 0, axis=1)
@@ -386,7 +387,7 @@ class MuscleGeometry:
             w[own] = 0.0
             w[rows[f.bodies]] = -f.body_wrenches
             built[wm.muscle] = f.path
-        return WrappedPaths(frame, self._wrapping, points, active, built)
+        return WrappedPaths(frame, self._wrapping_by_muscle, points, active, built)
 
     def _segments(self, points: np.ndarray, active: np.ndarray):
         """Path lengths and ``c = u_in - u_out`` at every point (zero when inactive), from

@@ -21,6 +21,7 @@ muscles without wraps keep the vectorised straight-line path of the geometry.
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 
@@ -148,14 +149,32 @@ class CompiledWraps:
         self.tables = wrap_tables(self.muscles, body_index)
         rows = np.array(pair_rows, dtype=np.int64).reshape(len(self.muscles), -1)
         self._arguments = (*kernel_arguments(self.tables), self.tables.muscles, rows)
+        self._per_thread = threading.local()
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        del state["_per_thread"]  # (work arrays: made anew where unpickled)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._per_thread = threading.local()
 
     def apply(self, frame: Frame, points_m, active, body_of, lengths, c, w) -> None:
         """Write the muscles' lengths, point terms ``c`` and pair spatial forces ``w`` (in
         place; the conventions of :meth:`~.geometry.MuscleGeometry.at`) at the frame."""
         scatter_paths_kernel(
             points_m, active, body_of, frame.body_rotations, frame.body_origins,
-            *self._arguments, lengths, c, w, kernel_buffers(self.tables, len(w)),
+            *self._arguments, lengths, c, w, self._buffers(len(w)),
         )  # fmt: skip
+
+    def _buffers(self, n_pair_rows: int) -> tuple:
+        """The kernel's work arrays, made once per thread (the kernel starts every array it
+        reads afresh, so one call's leftovers never reach the next)."""
+        buffers = getattr(self._per_thread, "buffers", None)
+        if buffers is None or len(buffers[-1]) != n_pair_rows:
+            buffers = self._per_thread.buffers = kernel_buffers(self.tables, n_pair_rows)
+        return buffers
 
 
 class WrappedPaths(Mapping):
@@ -163,10 +182,11 @@ class WrappedPaths(Mapping):
     index: those already built, and the others built by the reference path
     (:func:`wrapped_forces`) when first read."""
 
-    def __init__(self, frame: Frame, muscles, points_m, active, built: dict):
+    def __init__(self, frame: Frame, muscles: Mapping, points_m, active, built: dict):
+        """``muscles``: the wrapping muscles by muscle index."""
         self._frame, self._points, self._active = frame, points_m, active
-        self._muscles = {m.muscle: m for m in muscles}
-        self._built = dict(built)
+        self._muscles = muscles
+        self._built = built
 
     def __getitem__(self, muscle: int) -> WrappedPath:
         if muscle not in self._built:

@@ -123,9 +123,11 @@ def kernel_arguments(tables: WrapTables) -> tuple:
 
 
 def kernel_buffers(tables: WrapTables, n_pair_rows: int) -> tuple:
-    """The work and output arrays of one call of :func:`scatter_paths_kernel` (which allocates
-    nothing): (outputs, path, memo, wrap rows, the ellipsoid's buffers, negated); the path's
-    and the memo's sized for the tables' largest muscle (see :func:`_paths`)."""
+    """The work and output arrays of :func:`scatter_paths_kernel` (which allocates nothing):
+    (outputs, path, memo, wrap rows, the ellipsoid's buffers, the sum's stack, negated); the
+    path's and the memo's sized for the tables' largest muscle (see :func:`_paths`). One set
+    serves call after call (in one thread at a time): the kernel starts every array it reads
+    afresh, and leaves ``negated`` all False."""
     n_muscles, n_nodes = len(tables.muscles), int(tables.nodes[-1])
     n_wraps = int(np.max(tables.wraps[:, 1] - tables.wraps[:, 0]))
     cap = int(np.max(tables.points[:, 1] - tables.points[:, 0])) + 2 * n_wraps
@@ -164,9 +166,9 @@ def scatter_paths_kernel(
     (``lengths[muscles[i]]``), its point terms ``c`` (``-force`` at each path point, -0.0 at
     its other points) and its pair spatial forces ``w`` (its own rows, ``pair_rows[i, body]``:
     ``-[f, p x f]`` summed over its nodes in path order, 0 where no node is), as the
-    muscle-by-muscle path writes them. ``buffers``: :func:`kernel_buffers` (new for each
-    call: the kernel allocates nothing, so it runs without numba's reference counting, whose
-    atomic counts cost more than the arithmetic here)."""
+    muscle-by-muscle path writes them. ``buffers``: :func:`kernel_buffers` (the kernel
+    allocates nothing, so it runs without numba's reference counting, whose atomic counts cost
+    more than the arithmetic here)."""
     _paths(
         points, active, body_of, body_rot, body_origin, m_points, m_wraps, m_nodes, kind, dims,
         quadrant, method, wrap_range, surface_active, surface, body, rotation, translation,
@@ -215,7 +217,10 @@ def _paths(
     counts, and per node its path point, wrap row and body (-1: none), position and point
     force per newton of tension, each muscle's nodes from ``m_nodes[m]``)."""
     outputs, path, memo, (wrap_f, wrap_i), surface_buffers, stack, _ = buffers
-    lengths, count = outputs[0], outputs[1]
+    lengths, count, node_point, node_wrap, node_body, _, forces = outputs
+    for k in range(node_point.shape[0]):  # (the buffers may hold a previous call's nodes)
+        node_point[k] = node_wrap[k] = node_body[k] = -1
+        forces[k, 0] = forces[k, 1] = forces[k, 2] = 0.0
     seg_len, at = path[6], path[7]
     n_muscles = m_points.shape[0]
     for m in range(n_muscles):

@@ -47,7 +47,7 @@ from .triples import (
     unit,
     unit_or_nan,
 )
-from .vectors import EPS, acos, sign, sqrt
+from .vectors import EPS, ROUNDOFF, acos, sign, sqrt
 
 AXIS_POINT = (0.0, 0.0, -1.0)
 AXIS = (0.0, 0.0, 1.0)
@@ -311,17 +311,15 @@ def _spiral(p1, p2, r1, r2, radius_m, long_wrap, refine, status):
 @jitable
 def _helix(r1, r2, radius_m, long_wrap):
     """(angle about the axis, axial rise, length) of the helix from r1 to r2; the long way
-    the angle is 2 pi - theta (OpenSim's, also when theta < 0). The products with AXIS and
-    the cross product written out (the refinement's hot path)."""
-    f1 = closest_point_on_z_line(r1, AXIS_POINT)
-    f2 = closest_point_on_z_line(r2, AXIS_POINT)
-    dz = (f2[0] - f1[0]) * 0.0 + (f2[1] - f1[1]) * 0.0 + (f2[2] - f1[2]) * 1.0
-    u0, u1, u2 = r1[0] - f1[0], r1[1] - f1[1], r1[2] - f1[2]
-    v0, v1, v2 = r2[0] - f2[0], r2[1] - f2[1], r2[2] - f2[2]
-    axial = (u1 * v2 - u2 * v1) * 0.0 + (u2 * v0 - u0 * v2) * 0.0 + (u0 * v1 - u1 * v0) * 1.0
-    theta = math.atan2(axial, u0 * v0 + u1 * v1 + u2 * v2)
+    the angle is 2 pi - theta (OpenSim's, also when theta < 0). OpenSim takes the two points'
+    feet on the axis through normalised vectors; here they are exact, (0, 0, z): the angle
+    from the points' x and y, the rise their z difference (the same up to rounding; the
+    refinement's hot path)."""
+    u0, u1, v0, v1 = r1[0], r1[1], r2[0], r2[1]
+    theta = math.atan2(u0 * v1 - u1 * v0, u0 * v0 + u1 * v1)
     if long_wrap:
         theta = 2.0 * math.pi - theta
+    dz = r2[2] - r1[2]
     x = radius_m * theta
     return theta, dz, math.sqrt(x * x + dz * dz)
 
@@ -338,17 +336,18 @@ def _helix_point(r1, theta, dz, long_wrap, t):
 def _refine_tangent(p: Triple, r: Triple, w: Triple):
     """(moved, r'): tangent point r slid along the axis when the line p -> r and the helix's
     first piece r -> w meet the axis at angles more than the tolerance apart: to 1.5 times the
-    way towards where the line p -> w crosses r's surface line (``moved`` False: r kept)."""
+    way towards where the line p -> w comes closest to r's surface line (``moved`` False: r
+    kept). OpenSim finds that point with its general closest points of two lines; r's surface
+    line is parallel to the axis, so here it is solved in the plane across the axis (the same
+    up to rounding; NaN where the line p -> w is parallel to the axis, as OpenSim's)."""
     if not _off_tangent(_axial_cosine(p, r), _axial_cosine(r, w)):
         return False, r
-    p_foot = closest_point_on_z_line(p, r)
-    w_foot = closest_point_on_z_line(w, r)
-    _, _, crossing, _ = closest_points_of_lines(p, w, p_foot, w_foot)
-    return True, (
-        r[0] + 1.5 * (crossing[0] - r[0]),
-        r[1] + 1.5 * (crossing[1] - r[1]),
-        r[2] + 1.5 * (crossing[2] - r[2]),
-    )
+    d0, d1, d2 = w[0] - p[0], w[1] - p[1], w[2] - p[2]
+    across = d0 * d0 + d1 * d1
+    if across <= ROUNDOFF * (across + d2 * d2) or abs(d2) < EPS:
+        return True, NAN3
+    s = ((r[0] - p[0]) * d0 + (r[1] - p[1]) * d1) / across
+    return True, (r[0], r[1], r[2] + 1.5 * ((p[2] + s * d2) - r[2]))
 
 
 @jitable
