@@ -1,4 +1,4 @@
-"""Compiled inner loops (numba): the two decorators the scalar hot paths use.
+"""Compiled inner loops (numba): the decorators the scalar hot paths use.
 
 * :func:`jitable`: a function that stays plain Python when Python calls it (no dispatch cost:
   the same function object) and is compiled inline where compiled code calls it
@@ -8,6 +8,9 @@
 * :func:`kernel`: a function compiled to machine code on its first call (``numba.njit``, its
   machine code cached beside the module so later processes load it), called from Python once
   per solved problem.
+* :func:`allocation_free_kernel`: a :func:`kernel` that allocates nothing (its callers pass its
+  work arrays in), compiled without numba's reference counting, whose atomic counts in loops
+  over small helpers cost more than their arithmetic.
 
 numba compiles with IEEE semantics (no ``fastmath``, no fused multiply-adds), so a kernel
 rounds as the same code run by Python does: the tests compare the two (``NUMBA_DISABLE_JIT=1``
