@@ -15,7 +15,10 @@ direct path (:func:`_single_wrap`); one with several the general bookkeeping (:f
 
 Tables (:class:`WrapTables`) hold the constants: per muscle its slice of the geometry's path
 points and of the wrap rows; per wrap its surface (kind, dimensions, quadrant, placement on its
-body, whether active, an id shared by the wraps over one surface) and its ``range``.
+body, whether active, an id shared by the wraps over one surface) and its ``range``. The kernel
+allocates nothing (:func:`~pedspine.compiled.allocation_free_kernel`, compiled without numba's
+reference counting): its work arrays come from :func:`kernel_buffers`, made once per thread by
+the geometry.
 """
 
 from __future__ import annotations
