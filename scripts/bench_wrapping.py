@@ -116,25 +116,38 @@ def statics_times_ms(name: str, repeat: int) -> list[float]:
     return out
 
 
+#: a subprocess's first lines: this script importable, and pedspine the checkout's (run from
+#: the checkout's folder, whose place on ``sys.path`` comes before ``PYTHONPATH``'s)
+PRELUDE = """
+import json, pathlib, sys
+sys.path.insert(0, {scripts!r})
+import bench_wrapping, pedspine
+if pathlib.Path(pedspine.__file__).resolve().parents[1] != pathlib.Path({checkout!r}).resolve():
+    sys.exit(f"pedspine came from {{pedspine.__file__}}, not from {checkout!r}")
+"""
+
+
+def _subprocess_code(checkout: Path, body: str) -> str:
+    return PRELUDE.format(scripts=str(REPO / "scripts"), checkout=str(checkout)) + body
+
+
+def _checkout_env(checkout: Path, env: dict | None) -> dict:
+    return {**os.environ, **(env or {}), "PYTHONPATH": str(checkout)}
+
+
 def in_checkout(checkout: Path, call: str, env: dict | None = None):
     """``call`` (a function of this script, e.g. ``"statics_times_ms('female_10', 5)"``) run
     by the checkout's pedspine in a subprocess; its JSON result."""
-    env = {**os.environ, **(env or {}), "PYTHONPATH": str(checkout)}
-    code = (
-        f"import sys, json; sys.path.insert(0, {str(REPO / 'scripts')!r}); "
-        f"import bench_wrapping as b; print(json.dumps(b.{call}))"
-    )
+    code = _subprocess_code(checkout, f"print(json.dumps(bench_wrapping.{call}))")
     run = subprocess.run(
-        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
-    )
+        [sys.executable, "-c", code], env=_checkout_env(checkout, env), cwd=checkout,
+        capture_output=True, text=True, check=True,
+    )  # fmt: skip
     return json.loads(run.stdout.strip().splitlines()[-1])
 
 
 ONE_THREAD = {k: "1" for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
 WORKER = """
-import sys, json
-sys.path.insert(0, {scripts!r})
-import bench_wrapping
 timer = bench_wrapping.geometry_timer()
 print("ready", flush=True)
 for line in sys.stdin:
@@ -147,11 +160,10 @@ def geometry_worker(checkout: Path, env: dict | None = None):
     """A subprocess running :func:`geometry_timer` with the checkout's pedspine: a function
     ``n -> times`` that asks it for ``n`` rounds (so that the sides can alternate every few
     tens of milliseconds: the machine's speed drifts within seconds)."""
-    env = {**os.environ, **(env or {}), "PYTHONPATH": str(checkout)}
-    code = WORKER.format(scripts=str(REPO / "scripts"))
+    code = _subprocess_code(checkout, WORKER)
     with subprocess.Popen(
-        [sys.executable, "-c", code], env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-        text=True,
+        [sys.executable, "-c", code], env=_checkout_env(checkout, env), cwd=checkout,
+        stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
     ) as worker:  # fmt: skip
         if worker.stdout.readline().strip() != "ready":
             raise RuntimeError(f"the geometry worker at {checkout} did not start")
