@@ -162,12 +162,12 @@ def test_kernels_round_as_the_same_code_run_by_python():
         assert np.array_equal(a, b, equal_nan=True), f"segment {k // 2} ({'ce'[k % 2]})"
 
 
-def test_numpy_sum_is_numpys():
+def test_pairwise_sum_is_numpys():
     from numba import njit
 
-    from pedspine.muscles.wrapping.vectors import numpy_sum
+    from pedspine.muscles.wrapping.vectors import pairwise_sum, sum_stack
 
-    total = njit(lambda a: numpy_sum(a, 0, a.shape[0]))
+    total = njit(lambda a: pairwise_sum(a, 0, a.shape[0], sum_stack()))
     rng = np.random.default_rng(3)
     for n in [0, 1, 7, 8, 9, 16, 127, 128, 129, 130, 255, 1000, 1500]:
         a = rng.normal(size=n) * 10.0 ** rng.uniform(-3, 3, size=n)

@@ -135,23 +135,17 @@ def kernel_buffers(tables: WrapTables, n_pair_rows: int) -> tuple:
     n_wraps = int(np.max(tables.wraps[:, 1] - tables.wraps[:, 0]))
     cap = int(np.max(tables.points[:, 1] - tables.points[:, 0])) + 2 * n_wraps
     memo = MAX_PASSES * n_wraps * cap
-    i64 = np.int64
+    i64, empty = np.int64, np.empty  # (the kernel starts every array it reads afresh)
     outputs = (
-        np.zeros(n_muscles), np.zeros(n_muscles, i64), np.full(n_nodes, -1, i64),
-        np.full(n_nodes, -1, i64), np.full(n_nodes, -1, i64), np.zeros((n_nodes, 3)),
-        np.zeros((n_nodes, 3)),
+        empty(n_muscles), empty(n_muscles, i64), empty(n_nodes, i64), empty(n_nodes, i64),
+        empty(n_nodes, i64), empty((n_nodes, 3)), empty((n_nodes, 3)),
     )  # fmt: skip
     path = (
-        np.empty((cap, 2), i64), np.zeros(1, i64), np.zeros((n_wraps, 2, 3)), np.zeros(n_wraps),
-        np.zeros((n_wraps, 2), np.bool_), np.zeros((n_wraps, 2, 3)), np.empty(cap),
-        np.empty((cap, 3)), np.empty(n_wraps, i64), np.empty(n_wraps, i64),
+        empty((cap, 2), i64), empty(1, i64), empty((n_wraps, 2, 3)), empty(n_wraps),
+        empty((n_wraps, 2), np.bool_), empty((n_wraps, 2, 3)), empty(cap), empty((cap, 3)),
+        empty(n_wraps, i64), empty(n_wraps, i64),
     )  # fmt: skip
-    memo_arrays = (
-        np.empty((memo, 7)),
-        np.empty((memo, 7)),
-        np.empty((memo, 2), i64),
-        np.zeros(1, i64),
-    )
+    memo_arrays = (empty((memo, 7)), empty((memo, 7)), empty((memo, 2), i64), empty(1, i64))
     wrap_rows = (np.empty((n_wraps, 15)), np.empty((n_wraps, 8), i64))
     negated = np.zeros(n_pair_rows, np.bool_)
     return outputs, path, memo_arrays, wrap_rows, ellipsoid_buffers(), sum_stack(), negated

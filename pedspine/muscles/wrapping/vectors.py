@@ -79,12 +79,6 @@ SUM_STACK_DEPTH = 64
 
 
 @jitable
-def numpy_sum(a, lo, n):
-    """``np.sum(a[lo:lo + n])`` bit for bit (:func:`pairwise_sum` with a stack of its own)."""
-    return pairwise_sum(a, lo, n, sum_stack())
-
-
-@jitable
 def sum_stack():
     """The work arrays :func:`pairwise_sum` needs: (SUM_STACK_DEPTH, 3) int64 and
     (SUM_STACK_DEPTH,) float64."""
