@@ -14,6 +14,7 @@ centres; ``{side}`` is replaced by ``r`` or ``l``.
 from __future__ import annotations
 
 import csv
+from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import cache
 
@@ -235,6 +236,37 @@ def muscles_of_group(group: str, side: str | None = None) -> tuple[str, ...]:
     )
 
 
+# --- left-right twins -------------------------------------------------------------------------
+
+
+@cache
+def _side_name_rules() -> tuple[tuple[str, str, str, str], ...]:
+    return tuple((r["kind"], r["position"], r["right"], r["left"]) for r in _rows("side_names"))
+
+
+def twin_names(kind: str, right: Iterable[str], left: Iterable[str]) -> dict[str, str]:
+    """Right name -> its left twin among ``left``, by ``tables/side_names.csv``'s rules for
+    ``kind`` (``body``, ``muscle`` or ``marker``), tried in the table's order (``femur_r`` ->
+    ``femur_l``, ``DELT1`` -> ``DELT1_l``, ``rasi`` -> ``lasi``); a right name no rule maps
+    onto a left one is left out (the caller decides whether that is an error)."""
+    rules = [r for r in _side_name_rules() if r[0] == kind]
+    if not rules:
+        raise UnknownNameError("side-name kind", kind, sorted({r[0] for r in _side_name_rules()}))
+    lefts, out = set(left), {}
+    for name in right:
+        for _, position, r, lf in rules:
+            if position == "suffix" and name.endswith(r):
+                twin = name[: len(name) - len(r)] + lf
+            elif position == "prefix" and name.startswith(r):
+                twin = lf + name[len(r) :]
+            else:
+                continue
+            if twin in lefts and twin != name:
+                out[name] = twin
+                break
+    return out
+
+
 __all__ = [
     "TRUNK_PARTS",
     "MuscleTaxon",
@@ -249,4 +281,5 @@ __all__ = [
     "muscles_of_group",
     "segment_of",
     "segments",
+    "twin_names",
 ]

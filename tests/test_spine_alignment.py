@@ -305,14 +305,20 @@ def test_a_left_curve_mirrors_a_right_ones_loads_to_the_base_models_symmetry():
     assert not bad, "left vs right 40 deg thoracic curve, relaxed standing: " + "; ".join(bad)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 21 asks 1e-6; the adult base models are not left-right symmetric (see "
-    "MIRROR_SOURCE_REL): needs a symmetrised base model",
-)
-def test_a_left_curve_mirrors_a_right_ones_loads_within_1e_6():
-    worst = max(mirror_defects(standing("right"), standing("left")))
-    assert worst[0] < MIRROR_TOL, f"worst mirror defect {worst}"
+@cache
+def symmetric_standing(kind: str):
+    curve = {"right": RIGHT_40, "left": LEFT_40}[kind]
+    return relaxed_standing(load_model(SEX, AGE, spine=[curve], symmetric=True))
+
+
+def test_a_left_curve_mirrors_a_right_ones_loads_within_1e_6_on_a_symmetric_model():
+    """Issue 21's 1e-6, on models built with ``symmetric=True`` (the base model's left half
+    the mirror image of its right half: pedspine.models.base.symmetric)."""
+    right, left = symmetric_standing("right"), symmetric_standing("left")
+    for st in (right, left):
+        assert st.result.check(reserve_share=RESERVE_SHARE) == [], st.model_name
+    worst = max(mirror_defects(right, left))
+    assert worst[0] < MIRROR_TOL, f"{right.model_name} vs {left.model_name}: {worst}"
 
 
 @requires_opensim

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ..data import shipped_models
-from ..exceptions import SpineInputError
+from ..exceptions import InvalidValueError, SpineInputError
 from ..model import Model
 from .pediatric import build_pediatric, model_name
 from .plausible import check_subject_size
@@ -101,9 +101,12 @@ def subject_recipe(
     alignment_offset_deg: Mapping[str, float] | None = None,
     allow_unusual_size: bool = False,
     spine=None,
+    symmetric: bool = False,
 ) -> tuple[Recipe, str, bool]:
     """(recipe, model name, whether it differs from the tables' model) of :func:`load_model`'s
     arguments, every input checked (the same errors, before any work)."""
+    if not isinstance(symmetric, bool):
+        raise InvalidValueError("symmetric", symmetric, "True or False")
     spec = as_spine(spine)
     curves = spec.curves
     if spec.reconstruction is not None and (curves or spec.sagittal or alignment_offset_deg):
@@ -121,6 +124,8 @@ def subject_recipe(
         mass_kg=mass_kg,
         alignment_offset_deg=alignment_offset_deg,
     )
+    if symmetric:
+        recipe = replace(recipe, symmetric=True, basis=f"{recipe.basis}; left-right symmetric")
     sagittal = spec.sagittal if spec.sagittal and spec.sagittal.given() else None
     if spec.reconstruction is not None:
         recipe = with_reconstruction(recipe, spec.reconstruction)
@@ -140,7 +145,13 @@ def subject_recipe(
         )
         recipe = with_offsets(recipe, offsets, _why(curves, offsets))
     name = model_name(recipe.sex, recipe.age_years)
-    custom = height_m is not None or mass_kg is not None or bool(alignment_offset_deg) or bool(spec)
+    custom = (
+        height_m is not None
+        or mass_kg is not None
+        or bool(alignment_offset_deg)
+        or bool(spec)
+        or symmetric
+    )
     if height_m is not None or mass_kg is not None:
         name = subject_model_name(recipe.sex, recipe.age_years, recipe.stature_m, recipe.mass_kg)
     if alignment_offset_deg:
@@ -154,6 +165,8 @@ def subject_recipe(
         name += "_sagittal_" + sagittal.label()
     if curves:
         name += "_scoliosis_" + "_".join(c.label() for c in curves)
+    if symmetric:
+        name += "_symmetric"
     return recipe, name, custom
 
 
@@ -166,6 +179,7 @@ def load_model(
     alignment_offset_deg: Mapping[str, float] | None = None,
     allow_unusual_size: bool = False,
     spine: str | Path | Curve | Sagittal | Sequence[Curve | Sagittal] | SpineSpec | None = None,
+    symmetric: bool = False,
 ) -> Model:
     """The pediatric model of ``sex`` ("male" or "female") and ``age_years`` (6-18).
 
@@ -189,7 +203,12 @@ def load_model(
     first column is ``level`` (or a :class:`~pedspine.models.reconstruction.Reconstruction`)
     is a 3-D reconstruction, per-vertebra centres and orientations
     (:mod:`pedspine.models.reconstruction`: its per-level angles are built, its centres
-    compared, not placed). Every model keeps
+    compared, not placed). ``symmetric=True`` builds on the adult base model made
+    left-right symmetric (its left half replaced by the mirror image of its right half, the
+    midline made symmetric: :mod:`pedspine.models.base.symmetric`; name suffix
+    ``_symmetric``), for studies of asymmetry such as a scoliosis, where the sources' own
+    small asymmetries would blur a left against a right curve; the shipped models keep the
+    sources' geometry, as the reference paper's. Every model keeps
     the base models' markers (``vertex`` included); the model's ``age_years`` is set.
 
     Raises:
@@ -210,6 +229,7 @@ def load_model(
         alignment_offset_deg=alignment_offset_deg,
         allow_unusual_size=allow_unusual_size,
         spine=spine,
+        symmetric=symmetric,
     )
     if not custom and name in shipped_models():
         model = Model.shipped(name)

@@ -3,7 +3,8 @@
 One function, :func:`build_pediatric`, makes every pediatric model (the 26 of the reference
 paper are 26 recipes), in the paper's order (§2.2):
 
-1. the adult base model of the recipe's sex (``urdf/base/adult_SEX/adult_SEX.osim``);
+1. the adult base model of the recipe's sex (``urdf/base/adult_SEX/adult_SEX.osim``), made
+   left-right symmetric if the recipe asks (:mod:`.base.symmetric`);
 2. sagittal alignment (Table A4, :mod:`.alignment`) in the base model's size;
 3. segment lengths and masses (Tables A1, A2, :mod:`.segments`), inertias with mass and
    length squared;
@@ -34,6 +35,7 @@ from .base.build import BaseModelBuild, finish_build, loaded, muscle_lengths_m
 from .base.measure import standing
 from .base.merge import Change
 from .base.subject import Subject
+from .base.symmetric import symmetrised, symmetry_report
 from .recipe import Recipe
 
 
@@ -56,6 +58,17 @@ def base_model(sex: str) -> OsimModel:
 
 def _in_pinocchio(model: OsimModel) -> Model:
     return loaded(model)[0]
+
+
+def _symmetric(base: OsimModel, base_loaded: Model, changes: list[Change]) -> OsimModel:
+    """The base model with its left half the mirror image of its right half."""
+    placements = base_loaded.body_placements(base_loaded.configuration({}))
+    out, pairs = symmetrised(base, placements)
+    changes.append(
+        Change("model", "left-right symmetry", "modified",
+               symmetry_report(base, out, pairs, placements))
+    )  # fmt: skip
+    return out
 
 
 def _lower_to_floor(model: OsimModel, measured: Model) -> tuple[OsimModel, float]:
@@ -199,9 +212,12 @@ def build_pediatric(recipe: Recipe, name: str | None = None) -> BaseModelBuild:
     base = base_model(recipe.sex)
     base.name = name
     base_loaded = _in_pinocchio(base)
+    changes: list[Change] = []
+    if recipe.symmetric:
+        base = _symmetric(base, base_loaded, changes)
+        base_loaded = _in_pinocchio(base)
     base_stature = standing(base_loaded).stature_m
     base_lengths = muscle_lengths_m(base_loaded)
-    changes: list[Change] = []
     model = _aligned(base, recipe, changes)
     model, factors, targets = _scaled(model, recipe, base_stature, changes)
     a3_rows: list[dict[str, object]] = []

@@ -54,6 +54,9 @@ class Recipe:
             the sacral endplate centre in L5's frame (m), from a 3-D reconstruction: the build
             places the vertebrae there (:func:`pedspine.models.reconstruction.place_centres`);
             ``None`` (absent from :meth:`to_dict`): the vertebrae keep the model's spacing.
+        symmetric: build on the base model made left-right symmetric (its left half the
+            mirror image of its right half, :mod:`pedspine.models.base.symmetric`); ``False``
+            (absent from :meth:`to_dict`): on the base model as derived from its sources.
     """
 
     sex: str
@@ -72,6 +75,7 @@ class Recipe:
     lateral_bending_deg: dict[str, float] | None = None
     axial_rotation_deg: dict[str, float] | None = None
     vertebra_centres_m: dict[str, tuple[float, float, float]] | None = None
+    symmetric: bool = False
 
     @property
     def is_whole_age(self) -> bool:
@@ -82,6 +86,8 @@ class Recipe:
         for k in ("lateral_bending_deg", "axial_rotation_deg", "vertebra_centres_m"):
             if out[k] is None:
                 del out[k]
+        if not out["symmetric"]:
+            del out["symmetric"]
         return out
 
 
