@@ -31,6 +31,7 @@ LAZY = {
     "Frame": ".frame",
     "HeldMass": ".statics.loads",
     "IntervertebralLoad": ".statics.spinal_loads",
+    "LeastReserve": ".statics.least_reserve",
     "LoadPaths": ".statics.load_paths",
     "Model": ".model",
     "MuscleCapacity": ".muscles.capacity",
@@ -43,6 +44,7 @@ LAZY = {
     "StaticOptimizationResult": ".statics.result",
     "intervertebral_loads": ".statics.spinal_loads",
     "inverse_dynamics": ".statics.inverse_dynamics",
+    "least_reserve": ".statics.least_reserve",
     "load_model": ".models.load",
     "load_paths": ".statics.load_paths",
 }
@@ -54,6 +56,7 @@ if TYPE_CHECKING:  # what the lazy names are, for type checkers and editors
     from .muscles.capacity import MuscleCapacity
     from .muscles.geometry import MuscleGeometry
     from .statics.inverse_dynamics import inverse_dynamics
+    from .statics.least_reserve import LeastReserve, least_reserve
     from .statics.load_paths import LoadPaths, load_paths
     from .statics.loads import HeldMass, PointForce, PureMoment
     from .statics.reserves import CoordinateReserves, PointActuator
@@ -72,6 +75,7 @@ __all__ = [
     "ImplausibleSizeError",
     "IntervertebralLoad",
     "InvalidValueError",
+    "LeastReserve",
     "LoadPaths",
     "Model",
     "ModelMismatchError",
@@ -91,6 +95,7 @@ __all__ = [
     "__version__",
     "intervertebral_loads",
     "inverse_dynamics",
+    "least_reserve",
     "load_model",
     "load_paths",
 ]

@@ -109,3 +109,50 @@ def test_the_table_has_every_level_and_the_apex_ratios():
     # a right thoracic curve: the convex (right) erector spinae works harder at the apex
     curved = ratio[ratio["curve"] == "R40T5-T12"]["value"]
     assert len(curved) == 2 and (curved > 1).all(), curved
+
+
+#: the flagged cases no activation pattern holds within check()'s thresholds (the least
+#: reserve's linear programme: share of the threshold > 1); the others flagged are the cost
+#: function's choice (share <= 1: some pattern holds them)
+NO_PATTERN_HOLDS = {(age, "R60T5-T12", "scoliosis_backpack_8kg") for age in scoliosis.AGES}
+
+
+@pytest.mark.parametrize(
+    ("age", "label", "task"),
+    [
+        pytest.param(*case, marks=[] if case[0] == 12 else [pytest.mark.slow])
+        for case in sorted(NEEDS_RESERVES)
+    ],
+)
+def test_which_flags_the_muscles_could_avoid(age, label, task):
+    """pedspine.statics.least_reserve on each flagged case: the 60 deg curve with the
+    backpack is beyond these muscles whatever the cost function; the 60 deg curve standing
+    and the 40 deg curve with the backpack are not (an activation pattern holds them), and
+    static optimisation with weaker intervertebral reserves (0.1 and 0.01 N·m) still flags the
+    60 deg curve standing (docs/spine_alignment.md)."""
+    from pedspine import load_model
+    from pedspine.statics.least_reserve import least_reserve
+    from pedspine.statics.reserves import CoordinateReserves
+    from pedspine.tasks import load_task
+    from pedspine.tasks.run import task_static_optimization
+
+    spine = next(s for s in scoliosis.spines() if s[0].label() == label)
+    model = load_model("female", age, spine=list(spine))
+    t = load_task(task)
+    so, q, _, _ = task_static_optimization(model, t, age_years=age)
+    loads = [s.to_load(model, 1.0) for s in t.loads]
+    lr = least_reserve(so, q, loads)
+    where = f"{model.name} {task}"
+    assert lr.status == "solved" and lr.qp_share_of_limit > 1.0, (where, lr)
+    assert lr.muscles_can_hold == ((age, label, task) not in NO_PATTERN_HOLDS), (where, lr)
+    if label == "R60T5-T12" and task == "scoliosis_standing_relaxed":
+        first = so.solve(q, loads)
+        spine_levels = {lv.level for lv in first.spinal_loads.levels}
+        spinal = [c for c, j in zip(first.coordinate_names, first.coordinate_joints, strict=True)
+                  if j in spine_levels]  # fmt: skip
+        for tau in (0.1, 0.01):
+            weak = so.with_actuators(
+                point_actuators=so.point_actuators,
+                reserves=CoordinateReserves(per_coordinate=dict.fromkeys(spinal, tau)),
+            ).solve(q, loads)
+            assert weak.status == "solved" and weak.flagged_reserves(), (where, tau)

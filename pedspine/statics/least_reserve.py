@@ -1,0 +1,128 @@
+"""The least reserve any activation pattern needs: can the muscles hold a pose at all?
+
+Static optimisation weighs reserves against activations, so a flagged reserve
+(:meth:`~pedspine.statics.result.StaticOptimizationResult.check`) may mean that the muscles
+cannot hold the pose, or only that holding it with muscles costs more than the reserve. This
+module tells the two apart with a linear programme over the static-optimisation problem's own
+constraints (the same equilibrium, activation, actuator and support bounds):
+
+    minimise t  subject to  A x = b,  lower <= x <= upper,  |tau_r,k| <= t * limit_k
+
+for every coordinate k with a finite :meth:`reserve_limits` (its ``check()`` threshold). ``t``
+is the least share of its threshold the worst reserve must carry whatever the activations:
+above 1, no activation pattern passes ``check()`` (no cost function, however it weighs the
+reserves, can make it pass); at or below 1 one does, and the flag is the cost's choice.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from .loads import Load
+from .result import RESERVE_SHARE_MAX
+from .static_optimization import StaticOptimization
+
+
+@dataclass(frozen=True)
+class LeastReserve:
+    """The linear programme's answer for one pose.
+
+    Attributes:
+        share_of_limit: the least max over the checked coordinates of |reserve| / threshold
+            (``nan`` if the programme did not solve).
+        coordinate: one coordinate where the programme's solution reaches that share (often
+            several do).
+        reserves: the programme's reserve per checked coordinate (N·m or N); one solution of
+            many, not a prediction.
+        status: ``"solved"`` or the LP solver's message.
+        max_share: the ``check()`` share the thresholds were computed with.
+        residual_norm: ``||A x - b||`` of the programme's solution (N·m, N): its equilibrium.
+        qp_share_of_limit: the same share for static optimisation's own solution at the pose
+            (never below ``share_of_limit``).
+    """
+
+    share_of_limit: float
+    coordinate: str
+    reserves: dict[str, float]
+    status: str
+    max_share: float
+    residual_norm: float = float("nan")
+    qp_share_of_limit: float = float("nan")
+
+    @property
+    def muscles_can_hold(self) -> bool:
+        """Whether some activation pattern keeps every reserve within its threshold."""
+        return self.status == "solved" and self.share_of_limit <= 1.0
+
+
+def reserve_columns(a: sp.csc_matrix, first: int, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """(row, optimal torque) of the reserve columns ``first .. first + n - 1`` (each has one
+    entry: its coordinate's row, ``tau_opt``)."""
+    rows, scale = np.empty(n, dtype=int), np.empty(n)
+    for k in range(n):
+        lo, hi = a.indptr[first + k], a.indptr[first + k + 1]
+        if hi - lo != 1:
+            raise ValueError(f"reserve column {k} has {hi - lo} entries, not 1")
+        rows[k], scale[k] = a.indices[lo], a.data[lo]
+    return rows, scale
+
+
+def least_reserve(
+    so: StaticOptimization,
+    q: np.ndarray,
+    loads: Sequence[Load] = (),
+    *,
+    max_share: float = RESERVE_SHARE_MAX,
+) -> LeastReserve:
+    """The least share of its ``check()`` threshold (``max_share``: as
+    :meth:`~pedspine.statics.result.StaticOptimizationResult.reserve_limits`) that the worst
+    reserve must carry at pose ``q`` under ``loads`` (module docstring)."""
+    from scipy.optimize import linprog
+
+    result = so.solve(q, loads, warm_start=False)
+    problem, *_ = so.build(so.frame(q, joints=so.frame_joints(loads)), loads)
+    a = problem.A.tocsc()
+    rows, scale = reserve_columns(a, problem.n_muscles, problem.n_reserves)
+    limits = result.reserve_limits(max_share)[rows]
+    checked = np.flatnonzero(np.isfinite(limits))
+    n = a.shape[1]
+    cols = problem.n_muscles + checked
+    coef = scale[checked] / limits[checked]  # |coef e| <= t
+    k = len(checked)
+    ub = sp.csc_matrix(
+        (
+            np.concatenate([coef, -coef, -np.ones(2 * k)]),
+            (
+                np.r_[np.arange(k), k + np.arange(k), np.arange(2 * k)],
+                np.r_[cols, cols, [n] * (2 * k)],
+            ),
+        ),
+        shape=(2 * k, n + 1),
+    )
+    eq = sp.hstack([a, sp.csc_matrix((a.shape[0], 1))]).tocsc()
+    bounds = list(zip(np.r_[problem.lower, 0.0], np.r_[problem.upper, np.inf], strict=True))
+    cost = np.zeros(n + 1)
+    cost[-1] = 1.0
+    lp = linprog(cost, A_ub=ub, b_ub=np.zeros(2 * k), A_eq=eq, b_eq=problem.b, bounds=bounds,
+                 method="highs")  # fmt: skip
+    names = [result.coordinate_names[r] for r in rows[checked]]
+    qp_share = float(np.max(np.abs(result.reserve_torques[rows[checked]]) / limits[checked]))
+    if lp.status != 0:
+        return LeastReserve(
+            float("nan"), "", {}, str(lp.message), max_share, qp_share_of_limit=qp_share
+        )
+    torques = scale[checked] * lp.x[cols]
+    worst = int(np.argmax(np.abs(torques) / limits[checked]))
+    return LeastReserve(
+        share_of_limit=float(lp.x[-1]),
+        coordinate=names[worst],
+        reserves={c: float(t) for c, t in zip(names, torques, strict=True)},
+        status="solved",
+        max_share=max_share,
+        residual_norm=float(np.linalg.norm(a @ lp.x[:n] - problem.b)),
+        qp_share_of_limit=qp_share,
+    )
