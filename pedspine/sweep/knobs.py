@@ -5,7 +5,7 @@ A knob is one of three kinds:
 * ``model_strength``: applied to a built model as per-fascicle max-force multipliers (no
   rebuild): ``mms_N_per_cm2``, ``csa_scale.<GROUP>``;
 * ``model_geometry``: part of what builds the model (a rebuild per value):
-  ``alignment_offset_deg.<LEVEL>``;
+  ``alignment_offset_deg.<LEVEL>``, ``scoliosis.*`` (one curve: :mod:`.spine_knobs`);
 * ``task``: passed to the task runner: ``load_scale``.
 
 Each row has its unit, default (the model or task as built), and the range a sweep accepts

@@ -4,9 +4,9 @@ A case (:class:`~pedspine.sweep.spec.Case`) names a sex, an age (fractional allo
 optional subject height and mass, a task of ``tables/tasks/`` (``pedspine tasks`` lists them)
 and knob values (``tables/sweep_knobs.csv``):
 
-- the model: :func:`pedspine.load_model` with the case's sex, age, height, mass and the
-  ``alignment_offset_deg.*`` knobs (geometry knobs rebuild the model: cached per worker, built
-  once per distinct geometry);
+- the model: :func:`pedspine.load_model` with the case's sex, age, height, mass, the
+  ``alignment_offset_deg.*`` knobs and the ``scoliosis.*`` knobs' curve (:mod:`.spine_knobs`;
+  geometry knobs rebuild the model: cached per worker, built once per distinct geometry);
 - strength knobs (``mms_N_per_cm2``, ``csa_scale.<GROUP>``): per-fascicle max-force
   multipliers on the worker's cached solver (:mod:`.strength`), no rebuild;
 - ``load_scale``: multiplies the task's external loads;
@@ -27,6 +27,8 @@ from ..exceptions import SweepSpecError
 from . import cache
 from .records import CaseOutputs, Output
 from .spec import Case, SweepSpec
+from .spine_knobs import PREFIX as SPINE_PREFIX
+from .spine_knobs import curve_of
 from .strength import fascicle_groups, strength_multipliers
 
 GEOMETRY_PREFIX = "alignment_offset_deg."
@@ -48,6 +50,7 @@ def _model(case: Case):
         for k, v in case.knob_values("model_geometry").items()
         if k.startswith(GEOMETRY_PREFIX) and v != 0
     }
+    curve = curve_of(case.parameter)
     return load_model(
         case.sex,
         case.age_years,
@@ -55,7 +58,18 @@ def _model(case: Case):
         mass_kg=case.mass_kg,
         alignment_offset_deg=offsets or None,
         allow_unusual_size=case.allow_unusual_size,
+        spine=[curve] if curve is not None else None,
     )
+
+
+def _model_key(case: Case) -> tuple:
+    """The per-process model cache's key: the case's, with the curve's apex and span dropped
+    when there is no curve (every Cobb-0 case is the same model)."""
+    if curve_of(case.parameter) is not None:
+        return case.model_key
+    sex, age, height, mass, geometry = case.model_key
+    kept = tuple((k, v) for k, v in geometry if not k.startswith(SPINE_PREFIX))
+    return (sex, age, height, mass, kept)
 
 
 class _ModelSolvers:
@@ -108,11 +122,17 @@ class TaskCaseRunner:
             if task not in known:
                 hint = UnknownNameError("task", task, known)
                 raise SweepSpecError("tasks", str(hint), "a task of `pedspine tasks`")
+        swept = {name for name, _ in spec.grid} | {name for name, _ in spec.distributions}
+        if any(name.startswith(SPINE_PREFIX) for name in swept):
+            for case in spec.cases():  # every case's curve, before any case runs
+                curve_of(case.parameter)
 
     def __call__(self, case: Case) -> CaseOutputs:
         from ..tasks.run import run_task
 
-        solvers = cache.cached(("task_runner", case.model_key), lambda: _ModelSolvers(_model(case)))
+        solvers = cache.cached(
+            ("task_runner", _model_key(case)), lambda: _ModelSolvers(_model(case))
+        )
         task = _task(case.task)
         capacity = solvers.base.capacity
         capacity.f0_N = solvers.base_f0_N * strength_multipliers(
