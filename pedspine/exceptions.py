@@ -242,6 +242,27 @@ class BuildError(PedspineError):
         )
 
 
+class SymmetryError(PedspineError):
+    """A model that cannot be made left-right symmetric (``load_model(..., symmetric=True)``,
+    :mod:`pedspine.models.base.symmetric`), refused before it is built.
+
+    Attributes:
+        model: the model being made symmetric.
+        element: what is at fault, e.g. ``"muscles ['DELT1']"``.
+        problem: what is wrong with it.
+        expected: what would have been accepted.
+    """
+
+    def __init__(self, model: str, element: str, problem: str, expected: str):
+        self.model = model
+        self.element = element
+        self.problem = problem
+        self.expected = expected
+        super().__init__(
+            f"making {model} left-right symmetric: {element}: {problem} (expected {expected})"
+        )
+
+
 class SweepSpecError(PedspineError, ValueError):
     """A sweep spec that is malformed or names an unknown knob, refused before any case runs.
 

@@ -16,7 +16,7 @@ import pytest
 from conftest import requires_opensim
 
 from pedspine import load_model
-from pedspine.exceptions import BuildError, InvalidValueError
+from pedspine.exceptions import InvalidValueError, SymmetryError
 from pedspine.models.base.symmetric import MIRROR_4, symmetrised, twins
 from pedspine.models.pediatric import base_model
 from pedspine.muscles.geometry import MuscleGeometry
@@ -179,11 +179,13 @@ def test_an_asymmetric_midline_joint_or_a_lone_fascicle_is_refused():
     bent = copy.deepcopy(base)
     joint = next(j for j in bent.joints if j.name == "L3_L4_IVDjnt")
     joint.transform_parent_body_to_parent_frame[2, 3] += 1e-3
-    with pytest.raises(BuildError, match="L3_L4_IVDjnt"):
+    with pytest.raises(
+        SymmetryError, match=r"midline joint 'L3_L4_IVDjnt': its frames or axes are 0\.002 from"
+    ):
         symmetrised(bent, placements)
     lone = copy.deepcopy(base)
     lone.muscles = [m for m in lone.muscles if m.name != "DELT1_l"]
-    with pytest.raises(BuildError, match="DELT1"):
+    with pytest.raises(SymmetryError, match=r"muscles: no left-right twin: \[.DELT1.\]"):
         symmetrised(lone, placements)
 
 

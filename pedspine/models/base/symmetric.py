@@ -33,7 +33,7 @@ import numpy as np
 from ... import functions as fn
 from ... import spatial
 from ...anatomy import body_side, muscle_taxon, twin_names
-from ...exceptions import BuildError
+from ...exceptions import SymmetryError
 from ...osim.reader import Body, Coordinate, Joint, Muscle, OsimModel, PathPoint, TransformAxis
 from ...osim.wrap_objects import WrapObject
 
@@ -62,8 +62,8 @@ class Twins:
     midline_bodies: tuple[str, ...]
 
 
-def _fail(model: OsimModel, what: str, value: object) -> BuildError:
-    return BuildError(model.name, f"left-right twin of {what}", value, float("nan"), 0.0)
+def _fail(model: OsimModel, what: str, value: object) -> SymmetryError:
+    return SymmetryError(model.name, what, f"no left-right twin: {value}", "every element paired")
 
 
 def _body_twins(model: OsimModel) -> tuple[dict[str, str], tuple[str, ...]]:
@@ -147,7 +147,7 @@ def twins(model: OsimModel, placements: Mapping[str, np.ndarray]) -> Twins:
     ground at the default pose.
 
     Raises:
-        BuildError: an element without its twin (named)."""
+        SymmetryError: an element without its twin (named)."""
     bodies, midline = _body_twins(model)
     joints, coordinates = _joint_twins(model, bodies)
     actuator_of = {a.coordinate: a.name for a in model.coordinate_actuators}
@@ -211,7 +211,12 @@ def _standard_flip(joint: Joint) -> np.ndarray:
             for m, t in zip(moved, joint.translations + joint.rotations, strict=True)
         ):
             return flip
-    raise BuildError(joint.name, "mirror of a standard joint's axes", 0.0, 0.0, MIDLINE_TOL)
+    raise SymmetryError(
+        joint.name,
+        f"{joint.type} axes",
+        "no half turn maps them onto their mirror images",
+        "a standard joint's own axes (x, y, z)",
+    )
 
 
 def mirror_joint(right: Joint, left: Joint, parent_map: np.ndarray, pairs: Twins) -> Joint:
@@ -342,8 +347,11 @@ def _check_midline(model: OsimModel, pairs: Twins) -> None:
                 image = MIRROR @ t.axis if t.kind == "translation" else -(MIRROR @ t.axis)
                 off = max(off, min(float(np.abs(image - s * t.axis).max()) for s in (1, -1)))
             if off > MIDLINE_TOL:
-                raise BuildError(
-                    model.name, f"symmetry of midline joint {j.name!r}", off, 0.0, MIDLINE_TOL
+                raise SymmetryError(
+                    model.name,
+                    f"midline joint {j.name!r}",
+                    f"its frames or axes are {off:.3g} from their mirror images",
+                    f"symmetric to {MIDLINE_TOL:g}",
                 )
             continue
         body = j.child_body
@@ -351,7 +359,12 @@ def _check_midline(model: OsimModel, pairs: Twins) -> None:
             joint = by_child[body]
             free = [c for c in joint.coordinates if not model.coordinates[c].locked]
             if free:
-                raise _fail(model, f"midline body {j.child_body!r}", f"free coordinates {free}")
+                raise SymmetryError(
+                    model.name,
+                    f"midline body {j.child_body!r}",
+                    f"hangs from a side body by free coordinates {free}",
+                    "every coordinate between it and the midline locked",
+                )
             body = joint.parent_body
 
 
@@ -412,7 +425,7 @@ def symmetrised(model: OsimModel, placements: Mapping[str, np.ndarray]) -> tuple
     at ``model``'s default pose. The input is left unchanged.
 
     Raises:
-        BuildError: an element without its left-right twin, an asymmetric midline joint, a
+        SymmetryError: an element without its left-right twin, an asymmetric midline joint, a
             midline body not rigid with the midline."""
     pairs = twins(model, placements)
     _check_midline(model, pairs)
