@@ -103,6 +103,11 @@ def _muscle_twins(model: OsimModel) -> dict[str, str]:
     return out
 
 
+def _origin_m(placements, w: WrapObject) -> np.ndarray:
+    """A wrap surface's origin in ground (m, default pose)."""
+    return (placements[w.body] @ w.transform_body_to_surface)[:3, 3]
+
+
 def _wrap_twins(model, bodies: Mapping[str, str], placements) -> dict[str, str]:
     """Right -> left wrap surface: on the twin body, the same kind and size, the nearest to
     the mirror image of the right one's origin."""
@@ -110,16 +115,9 @@ def _wrap_twins(model, bodies: Mapping[str, str], placements) -> dict[str, str]:
     for w in model.wrap_objects:
         if w.body not in bodies:
             continue
-        origin = MIRROR @ (placements[w.body] @ w.transform_body_to_surface)[:3, 3]
+        image = MIRROR @ _origin_m(placements, w)
         candidates = [
-            (
-                float(
-                    np.linalg.norm(
-                        (placements[o.body] @ o.transform_body_to_surface)[:3, 3] - origin
-                    )
-                ),
-                o.name,
-            )
+            (float(np.linalg.norm(_origin_m(placements, o) - image)), o.name)
             for o in model.wrap_objects
             if o.body == bodies[w.body] and o.kind == w.kind and o.dimensions_m == w.dimensions_m
         ]
@@ -219,35 +217,30 @@ def _standard_flip(joint: Joint) -> np.ndarray:
     )
 
 
+def _twin_axes(axes, pairs: Twins, mirrored: bool) -> list[TransformAxis]:
+    """The left joint's transform axes: mirrored (a CustomJoint's) or kept (a standard joint's,
+    whose frames turn instead), on the twin coordinates."""
+    if mirrored:
+        return [_mirror_axis(t, pairs.coordinates, np.eye(4)) for t in axes]
+    return [replace(t, coordinate=pairs.coordinates.get(t.coordinate, t.coordinate)) for t in axes]
+
+
 def mirror_joint(right: Joint, left: Joint, parent_map: np.ndarray, pairs: Twins) -> Joint:
     """``left`` rebuilt as the mirror image of ``right`` (``parent_map``: the mirror map of
     ``right``'s parent body, :func:`mirror_maps`)."""
     flip = _standard_flip(right)
     custom = right.type == "CustomJoint"
-    axes = (
-        (lambda ts: [_mirror_axis(t, pairs.coordinates, np.eye(4)) for t in ts])
-        if custom
-        else (
-            lambda ts: [
-                replace(t, coordinate=pairs.coordinates.get(t.coordinate, t.coordinate)) for t in ts
-            ]
-        )
-    )
+    parent_frame = parent_map @ right.transform_parent_body_to_parent_frame @ MIRROR_4 @ flip
+    child_frame = MIRROR_4 @ right.transform_child_body_to_child_frame @ MIRROR_4 @ flip
     return replace(
         left,
         type=right.type,
         parent_body=pairs.bodies.get(right.parent_body, right.parent_body),
-        transform_parent_body_to_parent_frame=parent_map
-        @ right.transform_parent_body_to_parent_frame
-        @ MIRROR_4
-        @ flip,
-        transform_child_body_to_child_frame=MIRROR_4
-        @ right.transform_child_body_to_child_frame
-        @ MIRROR_4
-        @ flip,
+        transform_parent_body_to_parent_frame=parent_frame,
+        transform_child_body_to_child_frame=child_frame,
         coordinates=[pairs.coordinates[c] for c in right.coordinates],
-        translations=axes(right.translations),
-        rotations=axes(right.rotations),
+        translations=_twin_axes(right.translations, pairs, custom),
+        rotations=_twin_axes(right.rotations, pairs, custom),
     )
 
 
