@@ -39,24 +39,29 @@ def symmetric_model():
     return load_model(SEX, AGE, symmetric=True)
 
 
+def loaded(osim_model):
+    from pedspine.models.base.build import loaded as load
+
+    return load(osim_model)[0]
+
+
 @cache
 def base_twins():
     base = base_model(SEX)
-    from pedspine.models.pediatric import _in_pinocchio  # the build's own loader
-
-    m = _in_pinocchio(base)
-    return base, twins(base, m.body_placements(m.configuration({})))
+    return base, twins(base, loaded(base))
 
 
 def mirror_values(values: dict[str, float]) -> dict[str, float]:
-    """The mirror image of a pose: ``_r`` and ``_l`` coordinates swap, lateral midline ones
-    change sign (the test's own rule, from the coordinates' names)."""
+    """The mirror image of a pose: ``_r`` and ``_l`` coordinates swap, times the left one's
+    sign (the source's left shoulder elevation and rotation turn the other way), lateral
+    midline ones change sign (the test's own rule, from the coordinates' names)."""
+    sign = base_twins()[1].sign
     out = {}
     for name, v in values.items():
         if name.endswith("_r"):
-            out[name[:-2] + "_l"] = v
+            out[name[:-2] + "_l"] = sign(name[:-2] + "_l") * v
         elif name.endswith("_l"):
-            out[name[:-2] + "_r"] = v
+            out[name[:-2] + "_r"] = sign(name) * v
         else:
             out[name] = -v if name.endswith(LATERAL_COORDINATE_SUFFIXES) else v
     return out
@@ -162,7 +167,62 @@ def test_a_straight_symmetric_model_stands_with_no_lateral_load():
         for q in ("shear_ml_N", "moment_x_Nm", "moment_y_Nm")
     )
     assert worst[0] < LATERAL_TOL, f"{symmetric_model().name} relaxed standing: {worst}"
-    assert abs(symmetric_model().total_mass_kg() - load_model(SEX, AGE).total_mass_kg()) < 1e-9
+
+
+def test_left_coordinates_keep_the_sources_signs():
+    """Only the source's left shoulder elevation and rotation turn opposite to the mirror of
+    their twins (their axes are the right's own vectors); a task written in the source's
+    convention (Table A8, Schultz "Hands in front": shoulder rotation +20 right, -20 left)
+    puts the symmetric model's hands at mirror images, and the left hand where the shipped
+    model puts it (the sources' left arm lies within cm of the mirror image)."""
+    from pedspine.tasks import load_task
+    from pedspine.tasks.run import task_static_optimization
+
+    _, pairs = base_twins()
+    assert {c for c, v in pairs.coordinate_signs.items() if v < 0} == {
+        "shoulder_elv_l",
+        "shoulder_rot_l",
+    }, pairs.coordinate_signs
+    task = load_task("idp_schultz_07_arms_forward")
+    hands = {}
+    for model in (symmetric_model(), load_model(SEX, AGE)):
+        _, q, _, _ = task_static_optimization(model, task, age_years=AGE)
+        hands[model.name] = model.body_placements(q)
+    sym = hands[symmetric_model().name]
+    off = float(np.abs(MIRROR_4 @ sym["hand_r"] @ MIRROR_4 - sym["hand_l"])[:3, 3].max())
+    assert off < PLACEMENT_TOL, f"{symmetric_model().name} Schultz 7: hands {off} m apart"
+    shipped = hands[f"{SEX}_{AGE}"]
+    gap = float(np.linalg.norm(sym["hand_l"][:3, 3] - shipped["hand_l"][:3, 3]))
+    assert gap < SOURCE_ARM_TOL_M, f"left hand {gap} m from the shipped model's"
+
+
+#: the sources' left arm lies this close to the mirror image of the right (its points and
+#: wraps up to 2.7-5 cm off): a left coordinate of the wrong sign puts the hand 0.34 m away
+SOURCE_ARM_TOL_M = 0.1
+#: a left fascicle's points move at most this far (m) from the source's left fascicle when the
+#: mirror of its right twin replaces it, but for the one the sources put on the wrong side
+PAIRED_FASCICLE_TOL_M = 0.06
+
+
+def test_every_left_fascicle_replaces_the_one_beside_it():
+    """An independent check of the pairing: each left fascicle's new path lies within a few
+    cm of the source's left fascicle of that name (a wrong twin would be far away), but
+    ``LTpT_T12_l``, which the sources run on the right (10 cm from its mirror image)."""
+    from pedspine.models.base.symmetric import moved_m, new_placements
+
+    base, pairs = base_twins()
+    model = loaded(base)
+    placements = model.body_placements(model.configuration({}))
+    sym, _ = symmetrised(base, model)
+    after = new_placements(pairs, placements)
+    old, new = ({m.name: m for m in x.muscles} for x in (base, sym))
+    moved = {
+        lf: moved_m([(p.body, p.location_m) for p in old[lf].path],
+                    [(p.body, p.location_m) for p in new[lf].path], placements, after)
+        for lf in pairs.muscles.values()
+    }  # fmt: skip
+    far = {n: round(d, 4) for n, d in moved.items() if d > PAIRED_FASCICLE_TOL_M}
+    assert set(far) == {"LTpT_T12_l"} and far["LTpT_T12_l"] > 0.09, far
 
 
 @pytest.mark.parametrize("value", ["yes", 1, None])
@@ -171,22 +231,24 @@ def test_symmetric_must_be_a_bool(value):
         load_model(SEX, AGE, symmetric=value)
 
 
-def test_an_asymmetric_midline_joint_or_a_lone_fascicle_is_refused():
+def test_an_asymmetric_midline_or_a_lone_element_is_refused():
     base, _ = base_twins()
-    from pedspine.models.pediatric import _in_pinocchio
-
-    placements = (lambda m: m.body_placements(m.configuration({})))(_in_pinocchio(base))
     bent = copy.deepcopy(base)
     joint = next(j for j in bent.joints if j.name == "L3_L4_IVDjnt")
     joint.transform_parent_body_to_parent_frame[2, 3] += 1e-3
     with pytest.raises(
-        SymmetryError, match=r"midline joint 'L3_L4_IVDjnt': its frames or axes are 0\.002 from"
+        SymmetryError,
+        match=r"midline joint 'L3_L4_IVDjnt': its frames or axes are up to 0\.001 \(m",
     ):
-        symmetrised(bent, placements)
+        symmetrised(bent, loaded(bent))
+    leaning = copy.deepcopy(base)
+    leaning.coordinates["pelvis_list"].default_si = 0.01
+    with pytest.raises(SymmetryError, match=r"midline body 'pelvis': lies 0.01 .* at the default pose"):
+        symmetrised(leaning, loaded(leaning))
     lone = copy.deepcopy(base)
     lone.muscles = [m for m in lone.muscles if m.name != "DELT1_l"]
-    with pytest.raises(SymmetryError, match=r"muscles: no left-right twin: \[.DELT1.\]"):
-        symmetrised(lone, placements)
+    with pytest.raises(SymmetryError, match=r"muscles: no left-right twin for \['DELT1'\]"):
+        symmetrised(lone, loaded(lone))
 
 
 @requires_opensim

@@ -62,12 +62,10 @@ def _in_pinocchio(model: OsimModel) -> Model:
 
 def _symmetric(base: OsimModel, base_loaded: Model, changes: list[Change]) -> OsimModel:
     """The base model with its left half the mirror image of its right half."""
+    out, pairs = symmetrised(base, base_loaded)
     placements = base_loaded.body_placements(base_loaded.configuration({}))
-    out, pairs = symmetrised(base, placements)
-    changes.append(
-        Change("model", "left-right symmetry", "modified",
-               symmetry_report(base, out, pairs, placements))
-    )  # fmt: skip
+    report = symmetry_report(base, out, pairs, placements)
+    changes.append(Change("model", "left-right symmetry", "modified", report))
     return out
 
 
