@@ -25,9 +25,9 @@ from pedspine.studies.validate import Job, plan, run_job
 STRAIGHT_RATIO_TOL = 0.02
 #: (age, curve label, task) whose static optimisation needs a reserve above check()'s
 #: threshold on an intervertebral coordinate (measured; docs/spine_alignment.md): the models
-#: have no passive spinal structures and no deep rotators, so at the apex of a 40 deg curve
-#: with a backpack and of a 60 deg curve the muscles alone do not hold axial rotation and
-#: lateral bending
+#: have no passive spinal structures and no deep rotators; at the apex of a 60 deg curve with
+#: a backpack no activation pattern holds axial rotation and lateral bending, in the other
+#: cases static optimisation's cost prefers the reserve (NO_PATTERN_HOLDS below)
 NEEDS_RESERVES = {
     (age, label, task)
     for age in scoliosis.AGES
@@ -145,6 +145,8 @@ def test_which_flags_the_muscles_could_avoid(age, label, task):
     where = f"{model.name} {task}"
     assert lr.status == "solved" and lr.qp_share_of_limit > 1.0, (where, lr)
     assert lr.muscles_can_hold == ((age, label, task) not in NO_PATTERN_HOLDS), (where, lr)
+    if label == "R60T5-T12":  # what binds is the apex: T8/T9's axial rotation
+        assert lr.limiting_coordinates[0] == "T8_T9_AR", (where, lr.limiting_coordinates)
     if label == "R60T5-T12" and task == "scoliosis_standing_relaxed":
         first = so.solve(q, loads)
         spine_levels = {lv.level for lv in first.spinal_loads.levels}

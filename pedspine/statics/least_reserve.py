@@ -34,8 +34,9 @@ class LeastReserve:
     Attributes:
         share_of_limit: the least max over the checked coordinates of |reserve| / threshold
             (``nan`` if the programme did not solve).
-        coordinate: one coordinate where the programme's solution reaches that share (often
-            several do).
+        limiting_coordinates: the coordinates whose thresholds bind the programme (nonzero dual
+            values), most binding first: where the muscles fall short (many reserves reach the
+            share in the programme's solution; these are the ones that set it).
         reserves: the programme's reserve per checked coordinate (N·m or N); one solution of
             many, not a prediction.
         status: ``"solved"`` or the LP solver's message.
@@ -46,7 +47,7 @@ class LeastReserve:
     """
 
     share_of_limit: float
-    coordinate: str
+    limiting_coordinates: tuple[str, ...]
     reserves: dict[str, float]
     status: str
     max_share: float
@@ -69,6 +70,21 @@ def reserve_columns(a: sp.csc_matrix, first: int, n: int) -> tuple[np.ndarray, n
             raise ValueError(f"reserve column {k} has {hi - lo} entries, not 1")
         rows[k], scale[k] = a.indices[lo], a.data[lo]
     return rows, scale
+
+
+#: a dual value counts as binding above this share of the largest
+BINDING_SHARE = 1e-6
+
+
+def limiting(marginals: np.ndarray, names: list[str]) -> tuple[str, ...]:
+    """Coordinates with a binding threshold, most binding first, from the duals of the
+    ``+coef e <= t`` and ``-coef e <= t`` rows (in that order, one pair per name)."""
+    k = len(names)
+    weight = np.abs(marginals[:k]) + np.abs(marginals[k:])
+    if not weight.size or weight.max() == 0:
+        return ()
+    order = np.argsort(-weight, kind="stable")
+    return tuple(names[i] for i in order if weight[i] > BINDING_SHARE * weight.max())
 
 
 def least_reserve(
@@ -116,10 +132,9 @@ def least_reserve(
             float("nan"), "", {}, str(lp.message), max_share, qp_share_of_limit=qp_share
         )
     torques = scale[checked] * lp.x[cols]
-    worst = int(np.argmax(np.abs(torques) / limits[checked]))
     return LeastReserve(
         share_of_limit=float(lp.x[-1]),
-        coordinate=names[worst],
+        limiting_coordinates=limiting(lp.ineqlin.marginals, names),
         reserves={c: float(t) for c, t in zip(names, torques, strict=True)},
         status="solved",
         max_share=max_share,
