@@ -252,6 +252,8 @@ def test_knob_registry_matches_the_models():
     joints = {j for j in Model.shipped("adult_female").pin_model.names}
     coordinates = set(Model.shipped("adult_female").independent_coordinates)
     for name in knobs.knobs_of_kind("model_geometry"):
+        if name.startswith("scoliosis."):  # one curve's knobs: tests/test_scoliosis_sweep.py
+            continue
         key = name.split(".", 1)[1]
         level, _, axis = key.partition(".")
         rotation = {"": 1, "LB": 2, "AR": 3}[axis]  # the joint's FE, LB, AR coordinates

@@ -7,6 +7,7 @@ A spec::
     height_m = 1.25                  # optional subject height(s); a number or a list
     mass_kg = [24.0, 30.0]           # optional subject mass(es)
     allow_unusual_size = false       # optional: true builds sizes outside the plausible range
+    symmetric = false                # optional: true builds left-right symmetric models
     tasks = ["standing"]
 
     [parameters]                     # knobs of tables/sweep_knobs.csv
@@ -56,6 +57,7 @@ TOP_KEYS = (
     "height_m",
     "mass_kg",
     "allow_unusual_size",
+    "symmetric",
     "tasks",
     "parameters",
     "sampling",
@@ -76,6 +78,9 @@ class Case:
     parameters: tuple[tuple[str, float], ...] = ()  # sorted by knob name
     #: build a subject size outside the plausible range (not an input: not in the id)
     allow_unusual_size: bool = field(default=False, compare=False)
+    #: build the model left-right symmetric (``load_model(..., symmetric=True)``): an input,
+    #: in the id when set
+    symmetric: bool = False
 
     def __post_init__(self) -> None:
         # numbers as floats and parameters sorted, so that equal inputs hash equally
@@ -95,6 +100,8 @@ class Case:
             "mass_kg": self.mass_kg,
             "task": self.task,
         }
+        if self.symmetric:  # only when set: the ids of other cases stay as they were
+            base["symmetric"] = True
         return {**base, **dict(self.parameters)}
 
     @cached_property
@@ -117,7 +124,7 @@ class Case:
         """What decides the model to build or load (subject and geometry knobs): the key of the
         per-process model cache."""
         geometry = tuple(sorted(self.knob_values("model_geometry").items()))
-        return (self.sex, self.age_years, self.height_m, self.mass_kg, geometry)
+        return (self.sex, self.age_years, self.height_m, self.mass_kg, geometry, self.symmetric)
 
 
 @dataclass(frozen=True)
@@ -137,6 +144,7 @@ class SweepSpec:
     name: str = "sweep"
     draws: tuple[tuple[str, tuple[float, ...]], ...] = field(default=(), compare=False)
     allow_unusual_size: bool = False
+    symmetric: bool = False
 
     def cases(self) -> list[Case]:
         """Every case, in expansion order (see the module docstring)."""
@@ -156,7 +164,9 @@ class SweepSpec:
                 params = dict(zip(grid_names, values, strict=True))
                 params.update({n: col[i] for n, col in zip(draw_names, draw_columns, strict=True)})
                 params_ = tuple(sorted(params.items()))
-                case = Case(sex, age, height, mass, task, params_, self.allow_unusual_size)
+                case = Case(
+                    sex, age, height, mass, task, params_, self.allow_unusual_size, self.symmetric
+                )
                 out.append(case)
         return out
 
@@ -171,17 +181,23 @@ class SweepSpec:
     def to_dict(self) -> dict:
         """The spec as the dict :func:`parse_spec` reads (canonical: knob names, floats, sorted
         parameters); ``parse_spec(spec.to_dict()) == spec``."""
-        out: dict = {"name": self.name, "sexes": list(self.sexes),
-                     "ages_years": list(self.ages_years)}  # fmt: skip
+        out: dict = {
+            "name": self.name,
+            "sexes": list(self.sexes),
+            "ages_years": list(self.ages_years),
+        }
         for key, values in (("height_m", self.heights_m), ("mass_kg", self.masses_kg)):
             if values != (None,):
                 out[key] = list(values)
         if self.allow_unusual_size:  # only when set: the specs without it keep their hash
             out["allow_unusual_size"] = True
+        if self.symmetric:
+            out["symmetric"] = True
         out["tasks"] = list(self.tasks)
         params: dict = {n: list(v) for n, v in self.grid}
-        params.update({n: {"distribution": d.kind, **dict(d.params)}
-                       for n, d in self.distributions})  # fmt: skip
+        params.update(
+            {n: {"distribution": d.kind, **dict(d.params)} for n, d in self.distributions}
+        )
         if params:
             out["parameters"] = dict(sorted(params.items()))
         if self.method is not None:
@@ -410,6 +426,7 @@ def parse_spec(source: Mapping | str | Path | SweepSpec) -> SweepSpec:
         name=str(source.get("name", "sweep")),
         draws=_draws(dists, method, samples, seed),
         allow_unusual_size=unusual,
+        symmetric=_flag("symmetric", source.get("symmetric", False)),
     )
 
 

@@ -27,11 +27,11 @@ def _whole(name: str, value: float) -> int:
     return int(value)
 
 
-def _vertebra(number: int, knobs: str) -> str:
+def _vertebra(number: int, knobs: str, values: str) -> str:
     if not 1 <= number <= len(VERTEBRAE):
         raise SweepSpecError(
             f"parameters.{knobs}",
-            f"the curve reaches vertebra number {number}",
+            f"{values}: the curve reaches vertebra number {number}",
             f"end vertebrae within T1-L5 (1-{len(VERTEBRAE)})",
         )
     return VERTEBRAE[number - 1]
@@ -50,7 +50,8 @@ def curve_of(parameter: Callable[[str], float]) -> Curve | None:
     apex = _whole(APEX, float(parameter(APEX)))
     above, below = (_whole(k, float(parameter(k))) for k in (ABOVE, BELOW))
     ends = f"{APEX}/{ABOVE}/{BELOW}"
-    upper, top, lower = (_vertebra(n, ends) for n in (apex - above, apex, apex + below))
+    values = f"apex {apex}, {above} above, {below} below"
+    upper, top, lower = (_vertebra(n, ends, values) for n in (apex - above, apex, apex + below))
     if cobb == 0:
         return None
     row = {

@@ -4,7 +4,7 @@ A case (:class:`~pedspine.sweep.spec.Case`) names a sex, an age (fractional allo
 optional subject height and mass, a task of ``tables/tasks/`` (``pedspine tasks`` lists them)
 and knob values (``tables/sweep_knobs.csv``):
 
-- the model: :func:`pedspine.load_model` with the case's sex, age, height, mass, the
+- the model: :func:`pedspine.load_model` with the case's sex, age, height, mass, symmetry, the
   ``alignment_offset_deg.*`` knobs and the ``scoliosis.*`` knobs' curve (:mod:`.spine_knobs`;
   geometry knobs rebuild the model: cached per worker, built once per distinct geometry);
 - strength knobs (``mms_N_per_cm2``, ``csa_scale.<GROUP>``): per-fascicle max-force
@@ -59,17 +59,18 @@ def _model(case: Case):
         alignment_offset_deg=offsets or None,
         allow_unusual_size=case.allow_unusual_size,
         spine=[curve] if curve is not None else None,
+        symmetric=case.symmetric,
     )
 
 
-def _model_key(case: Case) -> tuple:
-    """The per-process model cache's key: the case's, with the curve's apex and span dropped
-    when there is no curve (every Cobb-0 case is the same model)."""
+def model_cache_key(case: Case) -> tuple:
+    """The per-process model cache's key: the case's model key, with the curve's apex and span
+    dropped when there is no curve (every Cobb-0 case is the same model)."""
     if curve_of(case.parameter) is not None:
         return case.model_key
-    sex, age, height, mass, geometry = case.model_key
+    sex, age, height, mass, geometry, symmetric = case.model_key
     kept = tuple((k, v) for k, v in geometry if not k.startswith(SPINE_PREFIX))
-    return (sex, age, height, mass, kept)
+    return (sex, age, height, mass, kept, symmetric)
 
 
 class _ModelSolvers:
@@ -131,7 +132,7 @@ class TaskCaseRunner:
         from ..tasks.run import run_task
 
         solvers = cache.cached(
-            ("task_runner", _model_key(case)), lambda: _ModelSolvers(_model(case))
+            ("task_runner", model_cache_key(case)), lambda: _ModelSolvers(_model(case))
         )
         task = _task(case.task)
         capacity = solvers.base.capacity
