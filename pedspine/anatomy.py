@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from functools import cache
 
 from .data import tables_dir
-from .exceptions import UnknownNameError
+from .exceptions import InvalidValueError, UnknownNameError
 
 SIDES = ("r", "l")
 #: segments whose bodies form the trunk (upper trunk without head, neck and arms; lower trunk
@@ -241,7 +241,15 @@ def muscles_of_group(group: str, side: str | None = None) -> tuple[str, ...]:
 
 @cache
 def _side_name_rules() -> tuple[tuple[str, str, str, str], ...]:
-    return tuple((r["kind"], r["position"], r["right"], r["left"]) for r in _rows("side_names"))
+    rows = _rows("side_names")
+    for i, r in enumerate(rows, start=2):
+        if r["position"] not in ("suffix", "prefix"):
+            raise InvalidValueError(
+                f"tables/side_names.csv line {i}, column position",
+                r["position"],
+                "'suffix' or 'prefix'",
+            )
+    return tuple((r["kind"], r["position"], r["right"], r["left"]) for r in rows)
 
 
 def twin_names(kind: str, right: Iterable[str], left: Iterable[str]) -> dict[str, str]:

@@ -92,6 +92,51 @@ def _why(curves, offsets: Mapping[str, float]) -> str:
     return text + "; compensation (LB, equal share per level): " + ", ".join(parts)
 
 
+def _with_spine(recipe: Recipe, spec: SpineSpec, sagittal: Sagittal | None) -> Recipe:
+    """``recipe`` with the spine's reconstruction, sagittal profile and curves, in that order
+    (each compensated against the straight model of the age)."""
+    if spec.reconstruction is not None:
+        recipe = with_reconstruction(recipe, spec.reconstruction)
+    straight = None  # the straight model's spine geometry, read once if needed
+    if sagittal is not None or spec.curves:
+        straight = vertebra_offsets_m(_straight(recipe.sex, recipe.age_years))
+    if sagittal is not None:
+        recipe = with_sagittal(recipe, sagittal, straight)
+    if spec.curves:
+        offsets = curve_offsets_deg(
+            spec.curves,
+            recipe.segmental_deg,
+            recipe.sacral_slope_deg,
+            recipe.lateral_bending_deg,
+            recipe.axial_rotation_deg,
+            offsets_m=straight,
+        )
+        recipe = with_offsets(recipe, offsets, _why(spec.curves, offsets))
+    return recipe
+
+
+def _name(recipe: Recipe, sized: bool, offsets, spec: SpineSpec, sagittal, symmetric: bool) -> str:
+    """The model's name: the tables' (``female_12``) or the subject's size, then a suffix per
+    change (aligned, reconstruction, sagittal, scoliosis, symmetric)."""
+    name = model_name(recipe.sex, recipe.age_years)
+    if sized:
+        name = subject_model_name(recipe.sex, recipe.age_years, recipe.stature_m, recipe.mass_kg)
+    if offsets:
+        keys = sorted(recipe_offsets(offsets).items())
+        name += "_aligned_" + "_".join(
+            f"{k.replace('/', '').replace('.', '')}{v:+g}" for k, v in keys
+        )
+    if spec.reconstruction is not None:
+        name += "_reconstruction_" + Path(spec.reconstruction.source).stem
+    if sagittal is not None:
+        name += "_sagittal_" + sagittal.label()
+    if spec.curves:
+        name += "_scoliosis_" + "_".join(c.label() for c in spec.curves)
+    if symmetric:
+        name += "_symmetric"
+    return name
+
+
 def subject_recipe(
     sex: str,
     age_years: float,
@@ -108,8 +153,7 @@ def subject_recipe(
     if not isinstance(symmetric, bool):
         raise InvalidValueError("symmetric", symmetric, "True or False")
     spec = as_spine(spine)
-    curves = spec.curves
-    if spec.reconstruction is not None and (curves or spec.sagittal or alignment_offset_deg):
+    if spec.reconstruction is not None and (spec.curves or spec.sagittal or alignment_offset_deg):
         raise SpineInputError(
             "spine",
             spec.reconstruction.source,
@@ -127,24 +171,7 @@ def subject_recipe(
     if symmetric:
         recipe = replace(recipe, symmetric=True, basis=f"{recipe.basis}; left-right symmetric")
     sagittal = spec.sagittal if spec.sagittal and spec.sagittal.given() else None
-    if spec.reconstruction is not None:
-        recipe = with_reconstruction(recipe, spec.reconstruction)
-    straight = None  # the straight model's spine geometry, read once if needed
-    if sagittal is not None or curves:
-        straight = vertebra_offsets_m(_straight(recipe.sex, recipe.age_years))
-    if sagittal is not None:
-        recipe = with_sagittal(recipe, sagittal, straight)
-    if curves:
-        offsets = curve_offsets_deg(
-            curves,
-            recipe.segmental_deg,
-            recipe.sacral_slope_deg,
-            recipe.lateral_bending_deg,
-            recipe.axial_rotation_deg,
-            offsets_m=straight,
-        )
-        recipe = with_offsets(recipe, offsets, _why(curves, offsets))
-    name = model_name(recipe.sex, recipe.age_years)
+    recipe = _with_spine(recipe, spec, sagittal)
     custom = (
         height_m is not None
         or mass_kg is not None
@@ -152,21 +179,8 @@ def subject_recipe(
         or bool(spec)
         or symmetric
     )
-    if height_m is not None or mass_kg is not None:
-        name = subject_model_name(recipe.sex, recipe.age_years, recipe.stature_m, recipe.mass_kg)
-    if alignment_offset_deg:
-        keys = sorted(recipe_offsets(alignment_offset_deg).items())
-        name += "_aligned_" + "_".join(
-            f"{k.replace('/', '').replace('.', '')}{v:+g}" for k, v in keys
-        )
-    if spec.reconstruction is not None:
-        name += "_reconstruction_" + Path(spec.reconstruction.source).stem
-    if sagittal is not None:
-        name += "_sagittal_" + sagittal.label()
-    if curves:
-        name += "_scoliosis_" + "_".join(c.label() for c in curves)
-    if symmetric:
-        name += "_symmetric"
+    sized = height_m is not None or mass_kg is not None
+    name = _name(recipe, sized, alignment_offset_deg, spec, sagittal, symmetric)
     return recipe, name, custom
 
 
