@@ -243,7 +243,9 @@ def test_an_asymmetric_midline_or_a_lone_element_is_refused():
         symmetrised(bent, loaded(bent))
     leaning = copy.deepcopy(base)
     leaning.coordinates["pelvis_list"].default_si = 0.01
-    with pytest.raises(SymmetryError, match=r"midline body 'pelvis': lies 0.01 .* at the default pose"):
+    with pytest.raises(
+        SymmetryError, match=r"midline body 'pelvis': lies 0.01 .* at the default pose"
+    ):
         symmetrised(leaning, loaded(leaning))
     lone = copy.deepcopy(base)
     lone.muscles = [m for m in lone.muscles if m.name != "DELT1_l"]
@@ -279,3 +281,8 @@ def test_opensim_moves_the_written_model_symmetrically(tmp_path):
     assert worst[0] < 1e-6, f"{folder.name} in OpenSim: {worst}"
     text = (folder / f"{folder.name}.build_report.json").read_text()
     assert "left-right symmetry" in text and "LTpT_T12_l" in text
+    assert "shoulder_elv_l, shoulder_rot_l opposite" in text
+    assert (
+        "Left-right symmetric: the base model's left half"
+        in (folder / f"{folder.name}.card.md").read_text()
+    )

@@ -136,6 +136,19 @@ def _actuators(model: Model) -> list[str]:
     return [note, "", *_table(header, rows)]
 
 
+def _symmetry(recipe: Recipe) -> list[str]:
+    """The card's paragraph on a left-right symmetric model (none for the others)."""
+    if not recipe.symmetric:
+        return []
+    return [
+        "Left-right symmetric: the base model's left half replaced by the mirror image of its "
+        "right half and its midline made symmetric; left coordinates keep the source's signs "
+        "(the build report's change 'left-right symmetry' says how far the left half moved; "
+        'docs/spine_alignment.md, "Symmetric models").',
+        "",
+    ]
+
+
 def model_card(model: Model, urdf_text: str, recipe: Recipe) -> str:
     """The card's Markdown text; ``model`` is the built model loaded from its URDF + sidecar."""
     lines = [
@@ -150,6 +163,7 @@ def model_card(model: Model, urdf_text: str, recipe: Recipe) -> str:
         "independent coordinates. Files: URDF + sidecar (pedspine), the same model as .osim "
         "(OpenSim 4.x), the build report (JSON and text).",
         "",
+        *_symmetry(recipe),
         "## Segment lengths",
         *_lengths(model, recipe),
         "",
