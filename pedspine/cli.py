@@ -155,8 +155,11 @@ def _build_models(args: argparse.Namespace) -> int:
     from .models.catalogue import SHIPPED, build_models, parse_cases
 
     if args.only is not None and not args.only.strip():
-        raise InvalidValueError("--only", args.only, "a list of SEX:AGE, e.g. male:10,female:6 "
-                                "(leave out --only for all 26 models)")  # fmt: skip
+        raise InvalidValueError(
+            "--only",
+            args.only,
+            "a list of SEX:AGE, e.g. male:10,female:6 (leave out --only for all 26 models)",
+        )
     cases = parse_cases(args.only) if args.only is not None else list(SHIPPED)
     start = time.perf_counter()
     for folder in build_models(args.out, cases, workers=args.workers):
@@ -273,9 +276,13 @@ def _add_run(sub) -> None:
     p.add_argument("--age", required=True, type=float, help="the subject's age, years (6-18)")
     p.add_argument("--height-m", type=float, default=None, help="the subject's height, m")
     p.add_argument("--mass-kg", type=float, default=None, help="the subject's mass, kg")
-    p.add_argument("--out", default=None, metavar="FILE",
-                   help="write the tidy record here: .csv, or .parquet (needs pyarrow); an "
-                   "existing file is replaced only if pedspine wrote it")  # fmt: skip
+    p.add_argument(
+        "--out",
+        default=None,
+        metavar="FILE",
+        help="write the tidy record here: .csv, or .parquet (needs pyarrow); an "
+        "existing file is replaced only if pedspine wrote it",
+    )
     p.add_argument("--tasks-dir", action="append", default=[], metavar="DIR", help=TASKS_DIR_HELP)
     p.set_defaults(func=_run)
 
@@ -291,8 +298,11 @@ def _validate(args: argparse.Namespace) -> int:
         raise KeyboardInterrupt(signal.Signals(signum).name)
 
     if args.models is not None and not args.models.strip():
-        raise InvalidValueError("--models", args.models, "a list of SEX:AGE, e.g. male:10,"
-                                "female:10 (leave out --models for all 26 models)")  # fmt: skip
+        raise InvalidValueError(
+            "--models",
+            args.models,
+            "a list of SEX:AGE, e.g. male:10,female:10 (leave out --models for all 26 models)",
+        )
     cases = parse_cases(args.models) if args.models is not None else list(SHIPPED)
     previous = signal.signal(signal.SIGTERM, stop)
     try:  # KeyboardInterrupt (Ctrl-C, SIGTERM): one line in main, interrupted_line
@@ -305,6 +315,11 @@ def _validate(args: argparse.Namespace) -> int:
     print(f"reused {len(run.reused)} finished models: {', '.join(run.reused) or '-'}")
     print(f"tables and report cover {coverage_text(run)}")
     print(f"{run.failures} failed tasks; tables in {run.out_dir / 'tables'}; report {run.report}")
+    warned = len(run.tables["warnings"])
+    print(
+        f"{warned} tasks with warnings (a reserve doing muscle work, a clamped posture): "
+        f"{run.out_dir / 'tables' / 'warnings.csv'}"
+    )
     print(f"total time {run.elapsed_s:.1f} s")
     return 0
 
@@ -319,9 +334,12 @@ def _add_validate(sub) -> None:
         "(18-year-olds). Writes per-model records (resumable), tidy CSV tables, PNG figures "
         "and a self-contained report.html into --out, and prints the total time.",
     )
-    p.add_argument("--models", default=None,
-                   help="a subset, e.g. male:10,female:10 (default: all 26); a study runs on "
-                   "the selected models of its ages")  # fmt: skip
+    p.add_argument(
+        "--models",
+        default=None,
+        help="a subset, e.g. male:10,female:10 (default: all 26); a study runs on "
+        "the selected models of its ages",
+    )
     p.add_argument("--out", default="validation", help="output folder (default: ./validation)")
     p.add_argument("--workers", type=int, default=None, help="processes (default: one per core)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -137,6 +137,8 @@ def test_the_report_is_regenerated_and_holds_every_figure_and_table_it_names(
     assert main(["validate", "--models", models, "--out", str(out), "--no-progress"]) == 0
     printed = capsys.readouterr().out
     assert re.search(r"total time \d+\.\d s", printed)
+    warned = len(pd.read_csv(out / "tables" / "warnings.csv"))
+    assert f"\n{warned} tasks with warnings (a reserve doing" in printed, printed
     html = (out / "report.html").read_text(encoding="utf-8")
     figures, tables = _named(html, "fig"), _named(html, "table")
     assert figures == list(FIGURES)
