@@ -60,13 +60,26 @@ def _in_pinocchio(model: OsimModel) -> Model:
     return loaded(model)[0]
 
 
-def _symmetric(base: OsimModel, base_loaded: Model, changes: list[Change]) -> OsimModel:
-    """The base model with its left half the mirror image of its right half."""
-    out, pairs = symmetrised(base, base_loaded)
-    placements = base_loaded.body_placements(base_loaded.configuration({}))
-    report = symmetry_report(base, out, pairs, placements)
+@cache
+def _symmetric_base(sex: str) -> tuple[OsimModel, Model, str]:
+    """The adult base model of ``sex`` made left-right symmetric, in Pinocchio, and the report
+    of what moved: made once per process (every symmetric build starts from it)."""
+    base = base_model(sex)
+    loaded_base = _in_pinocchio(base)
+    out, pairs = symmetrised(base, loaded_base)
+    placements = loaded_base.body_placements(loaded_base.configuration({}))
+    return out, _in_pinocchio(out), symmetry_report(base, out, pairs, placements)
+
+
+def _base(recipe: Recipe, changes: list[Change]) -> tuple[OsimModel, Model]:
+    """A fresh copy of the recipe's base model (symmetric if it asks) and that base in
+    Pinocchio (read only)."""
+    if not recipe.symmetric:
+        base = base_model(recipe.sex)
+        return base, _in_pinocchio(base)
+    out, loaded_out, report = _symmetric_base(recipe.sex)
     changes.append(Change("model", "left-right symmetry", "modified", report))
-    return out
+    return copy.deepcopy(out), loaded_out
 
 
 def _lower_to_floor(model: OsimModel, measured: Model) -> tuple[OsimModel, float]:
@@ -207,13 +220,9 @@ def build_pediatric(recipe: Recipe, name: str | None = None) -> BaseModelBuild:
             cannot be met.
     """
     name = name or model_name(recipe.sex, recipe.age_years)
-    base = base_model(recipe.sex)
-    base.name = name
-    base_loaded = _in_pinocchio(base)
     changes: list[Change] = []
-    if recipe.symmetric:
-        base = _symmetric(base, base_loaded, changes)
-        base_loaded = _in_pinocchio(base)
+    base, base_loaded = _base(recipe, changes)
+    base.name = name
     base_stature = standing(base_loaded).stature_m
     base_lengths = muscle_lengths_m(base_loaded)
     model = _aligned(base, recipe, changes)
