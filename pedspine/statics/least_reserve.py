@@ -87,28 +87,13 @@ def limiting(marginals: np.ndarray, names: list[str]) -> tuple[str, ...]:
     return tuple(names[i] for i in order if weight[i] > BINDING_SHARE * weight.max())
 
 
-def least_reserve(
-    so: StaticOptimization,
-    q: np.ndarray,
-    loads: Sequence[Load] = (),
-    *,
-    max_share: float = RESERVE_SHARE_MAX,
-) -> LeastReserve:
-    """The least share of its ``check()`` threshold (``max_share``: as
-    :meth:`~pedspine.statics.result.StaticOptimizationResult.reserve_limits`) that the worst
-    reserve must carry at pose ``q`` under ``loads`` (module docstring)."""
-    from scipy.optimize import linprog
-
-    result = so.solve(q, loads, warm_start=False)
-    problem, *_ = so.build(so.frame(q, joints=so.frame_joints(loads)), loads)
+def reserve_programme(problem, checked: np.ndarray, coef: np.ndarray) -> dict:
+    """The linear programme's arrays (``scipy.optimize.linprog``'s keywords) over the QP
+    ``problem``'s constraints and one more variable ``t``: ``|coef_i e_i| <= t`` for each
+    checked reserve column ``n_muscles + checked[i]``, minimise ``t``."""
     a = problem.A.tocsc()
-    rows, scale = reserve_columns(a, problem.n_muscles, problem.n_reserves)
-    limits = result.reserve_limits(max_share)[rows]
-    checked = np.flatnonzero(np.isfinite(limits))
-    n = a.shape[1]
+    n, k = a.shape[1], len(checked)
     cols = problem.n_muscles + checked
-    coef = scale[checked] / limits[checked]  # |coef e| <= t
-    k = len(checked)
     ub = sp.csc_matrix(
         (
             np.concatenate([coef, -coef, -np.ones(2 * k)]),
@@ -119,25 +104,53 @@ def least_reserve(
         ),
         shape=(2 * k, n + 1),
     )
-    eq = sp.hstack([a, sp.csc_matrix((a.shape[0], 1))]).tocsc()
-    bounds = list(zip(np.r_[problem.lower, 0.0], np.r_[problem.upper, np.inf], strict=True))
     cost = np.zeros(n + 1)
     cost[-1] = 1.0
-    lp = linprog(cost, A_ub=ub, b_ub=np.zeros(2 * k), A_eq=eq, b_eq=problem.b, bounds=bounds,
-                 method="highs")  # fmt: skip
+    return {
+        "c": cost,
+        "A_ub": ub,
+        "b_ub": np.zeros(2 * k),
+        "A_eq": sp.hstack([a, sp.csc_matrix((a.shape[0], 1))]).tocsc(),
+        "b_eq": problem.b,
+        "bounds": list(zip(np.r_[problem.lower, 0.0], np.r_[problem.upper, np.inf], strict=True)),
+    }
+
+
+def least_reserve(
+    so: StaticOptimization,
+    q: np.ndarray,
+    loads: Sequence[Load] = (),
+    *,
+    max_share: float = RESERVE_SHARE_MAX,
+) -> LeastReserve:
+    """The least share of its ``check()`` threshold (``max_share``: as
+    :meth:`~pedspine.statics.result.StaticOptimizationResult.reserve_limits`) that the worst
+    reserve must carry at pose ``q`` under ``loads`` (module docstring). Static optimisation
+    solves the pose too (from a cold start), for its thresholds and its own share."""
+    from scipy.optimize import linprog
+
+    result = so.solve(q, loads, warm_start=False)
+    problem, *_ = so.build(so.frame(q, joints=so.frame_joints(loads)), loads)
+    rows, scale = reserve_columns(problem.A.tocsc(), problem.n_muscles, problem.n_reserves)
+    limits = result.reserve_limits(max_share)[rows]
+    checked = np.flatnonzero(np.isfinite(limits))
+    lp = linprog(
+        **reserve_programme(problem, checked, scale[checked] / limits[checked]), method="highs"
+    )
     names = [result.coordinate_names[r] for r in rows[checked]]
     qp_share = float(np.max(np.abs(result.reserve_torques[rows[checked]]) / limits[checked]))
     if lp.status != 0:
         return LeastReserve(
-            float("nan"), "", {}, str(lp.message), max_share, qp_share_of_limit=qp_share
+            float("nan"), (), {}, str(lp.message), max_share, qp_share_of_limit=qp_share
         )
-    torques = scale[checked] * lp.x[cols]
+    x = lp.x[:-1]
+    torques = scale[checked] * x[problem.n_muscles + checked]
     return LeastReserve(
         share_of_limit=float(lp.x[-1]),
         limiting_coordinates=limiting(lp.ineqlin.marginals, names),
         reserves={c: float(t) for c, t in zip(names, torques, strict=True)},
         status="solved",
         max_share=max_share,
-        residual_norm=float(np.linalg.norm(a @ lp.x[:n] - problem.b)),
+        residual_norm=float(np.linalg.norm(problem.A @ x - problem.b)),
         qp_share_of_limit=qp_share,
     )
