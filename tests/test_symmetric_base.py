@@ -17,7 +17,8 @@ from conftest import requires_opensim
 
 from pedspine import load_model
 from pedspine.exceptions import InvalidValueError, SymmetryError
-from pedspine.models.base.symmetric import MIRROR_4, symmetrised, twins
+from pedspine.models.base.symmetric import symmetrised
+from pedspine.models.base.twins import MIRROR_4, twins
 from pedspine.models.pediatric import base_model
 from pedspine.muscles.geometry import MuscleGeometry
 from pedspine.statics.standing import relaxed_standing

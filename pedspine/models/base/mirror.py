@@ -155,7 +155,8 @@ def mirror_coordinate(right: Coordinate, left: Coordinate, sign: float) -> Coord
     )
 
 
-def _apply(m: np.ndarray, p: np.ndarray) -> np.ndarray:
+def mirrored_point(p: np.ndarray, m: np.ndarray) -> np.ndarray:
+    """A point's image (in its body's frame) through the 4x4 map ``m``."""
     return m[:3, :3] @ p + m[:3, 3]
 
 
@@ -179,9 +180,8 @@ def mirror_point(p: PathPoint, maps: Mapping[str, np.ndarray], pairs: Twins, nam
     """A path point's mirror image on the twin body (a moving point's z function negated in
     its frame; a conditional point's coordinate the twin, its range signed)."""
     m = _map(maps, p.body, f"path point {p.name!r}")
-    out = replace(
-        p, name=name, body=pairs.bodies.get(p.body, p.body), location_m=_apply(m, p.location_m)
-    )
+    body = pairs.bodies.get(p.body, p.body)
+    out = replace(p, name=name, body=body, location_m=mirrored_point(p.location_m, m))
     if p.kind == "conditional":
         left = pairs.coordinates.get(p.coordinate, p.coordinate)
         out = replace(out, coordinate=left, range_si=_signed_range(p.range_si, pairs.sign(left)))
@@ -243,7 +243,7 @@ def midline_body(body: Body, m: np.ndarray) -> Body:
     half its mirror image's, so the centre of mass moves to the mean of the two and the inertia
     about it gains the parallel-axis term of the two halves."""
     lin = m[:3, :3]
-    image = _apply(m, body.com_m)
+    image = mirrored_point(body.com_m, m)
     d = 0.5 * (body.com_m - image)
     spread = body.mass_kg * (float(d @ d) * np.eye(3) - np.outer(d, d))
     return replace(
@@ -255,9 +255,4 @@ def midline_body(body: Body, m: np.ndarray) -> Body:
 
 def midline_point(p: np.ndarray, m: np.ndarray) -> np.ndarray:
     """A point fixed on a midline body moved to the mean of itself and its mirror image."""
-    return 0.5 * (p + _apply(m, p))
-
-
-def mirrored_point(p: np.ndarray, m: np.ndarray) -> np.ndarray:
-    """A point's mirror image through the mirror map ``m``."""
-    return _apply(m, p)
+    return 0.5 * (p + mirrored_point(p, m))

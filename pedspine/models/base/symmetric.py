@@ -28,7 +28,7 @@ import numpy as np
 from ...exceptions import SymmetryError
 from ...osim.reader import OsimModel
 from . import mirror as mr
-from .twins import MIRROR, MIRROR_4, Twins, axis_image, twins
+from .twins import MIRROR_4, Twins, axis_image, twins
 
 #: a midline joint frame or axis counts as symmetric to this (m, or unit-vector components)
 MIDLINE_TOL = 1e-12
@@ -274,4 +274,4 @@ def symmetry_report(model: OsimModel, out: OsimModel, pairs: Twins, placements) 
     )
 
 
-__all__ = ["MIRROR", "Twins", "check_midline", "moved_m", "symmetrised", "symmetry_report"]
+__all__ = ["check_midline", "moved_m", "symmetrised", "symmetry_report"]
